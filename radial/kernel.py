@@ -1,0 +1,367 @@
+"""The stepping kernel of the radial model: one jitted function over plain arrays and floats.
+
+Grid (section 6 of the paper): nodes theta_i = i * dtheta, i = 0..N, theta_N = theta0, carry
+r1, r2 and v0; half nodes theta_{i+1/2} carry tau0. Node i stands for the cone between
+theta_{i-1/2} and theta_{i+1/2} (theta_{-1/2} = 0, theta_{N+1/2} = theta0): its solid angle is
+2 pi dc_i with dc_i = cos theta_{i-1/2} - cos theta_{i+1/2}. The tangential term of (3.6) is
+written in flux form,
+
+    3 / (2 rho M sin theta) d/dtheta[F],   F = (r2^2 - r1^2) tau0 sin theta
+    ->  ftau_i (F_{i+1/2} - F_{i-1/2}),     ftau_i = 3 / (2 rho M_i dc_i),
+
+so that the inter-ray forces cancel in the sum over rays (F_{-1/2} = 0: symmetry, (4)).
+Node N is the edge of the moving region: v0 = 0 there (section 4).
+
+Time: kick-drift-kick leapfrog. v^{n+1/2} = v^n + dt/2 a^n; r1, r2 move by (2.7) with the
+midpoint flux; tau0 moves by (3.7) with the midpoint flux and geometry, then is clipped to
+[-tau*0, tau*0] by (3.8) at the new geometry; p1 follows (3.9); a^{n+1} from (3.6);
+v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}. The step obeys the CFL limit of (3.10),
+dt <= cfl * dtheta / max sqrt(mu / (rho r1 r2)), and moves the cavity wall by at most
+`motion` * H a step.
+
+Physics the scene switches off is skipped outright: no tangential stress at all when
+c = k = 0 (tau*0 = 0, so tau0 = 0 and the CFL limit does not apply), no gravity term when
+g = 0; histories are summed only when asked for.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from .equations import (accel_pressure, adiabat, centre_of_mass, flux, shear_rate_and_mean_pressure,
+                        sum_squares, surface_speed, tau_limit)
+
+# fast-math flags: reassociation lets the compiler vectorise the reductions; no flag
+# assumes finite numbers, so the checks for NaN and infinity stay.
+FAST = {"reassoc", "contract", "arcp", "nsz"}
+
+# status codes returned by run_dome (words in radial.solver.OUTCOMES)
+RUNNING, BREAKDOWN, STOPPED, TIMEOUT, STEP_LIMIT, FAILED = 0, 1, 2, 3, 4, 5
+
+# history columns
+H_T, H_RISE, H_VAPEX, H_P1, H_V1, H_KE, H_KEFIELD, H_PEG, H_WTAU, H_PLASTIC, H_DT = range(11)
+N_HIST = 11
+
+
+@njit(cache=True)
+def _interp_state(s, r1a, r2a, va, ta, r1b, r2b, vb, tb, out):
+    """out[0..3] = (1 - s) * a + s * b for r1, r2, v0, tau0."""
+    n = r1a.shape[0]
+    for i in range(n):
+        out[0, i] = r1a[i] + s * (r1b[i] - r1a[i])
+        out[1, i] = r2a[i] + s * (r2b[i] - r2a[i])
+        out[2, i] = va[i] + s * (vb[i] - va[i])
+    for j in range(n - 1):
+        out[3, j] = ta[j] + s * (tb[j] - ta[j])
+    out[3, n - 1] = 0.0
+
+
+@njit(cache=True)
+def _history_row(hist, row, t, dt, H, p1, V1, r1, r2, v, tau, taulim, M, wm, dc, gcos, wtau,
+                 rho, half_pi_rho, has_g):
+    """Append one row of scalar diagnostics (only when histories were asked for)."""
+    n = r1.shape[0]
+    ke = 0.0
+    kef = 0.0
+    peg = 0.0
+    for i in range(n - 1):
+        S = sum_squares(r1[i], r2[i])
+        ke += 0.5 * wm[i] * v[i] * v[i]
+        Q = flux(S, v[i])
+        # energy of the implied field v_r = Q / r^2: 2 pi dc rho Q^2 (r2 - r1) / (2 r1 r2)
+        kef += half_pi_rho * dc[i] * Q * Q * (M[i] / S) / (r1[i] * r2[i])
+        if has_g:
+            peg += wm[i] * gcos[i] * centre_of_mass(r1[i], r2[i])
+    nplast = 0
+    for j in range(n - 1):
+        if taulim[j] > 0.0 and abs(tau[j]) >= taulim[j] * (1.0 - 1e-12):
+            nplast += 1
+        elif taulim[j] == 0.0:
+            nplast += 1
+    S0 = sum_squares(r1[0], r2[0])
+    hist[row, H_T] = t
+    hist[row, H_RISE] = r2[0] - H
+    hist[row, H_VAPEX] = surface_speed(r2[0], S0, v[0])
+    hist[row, H_P1] = p1
+    hist[row, H_V1] = V1
+    hist[row, H_KE] = ke
+    hist[row, H_KEFIELD] = kef
+    hist[row, H_PEG] = peg
+    hist[row, H_WTAU] = wtau
+    hist[row, H_PLASTIC] = nplast / (n - 1)
+    hist[row, H_DT] = dt
+
+
+@njit(cache=True, fastmath=FAST)
+def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dtheta_half,
+             p1_0, V1_0, V_fixed, gamma, p2, rho, mu, c, k, H, rise_break, t_max, max_steps,
+             cfl, motion, dt_first, visc, has_tau, has_g,
+             rise_levels, rise_out, rise_time, time_levels, time_out,
+             hist, want_hist, final, scal):
+    """Advance the dome stage from t = 0 to breakdown, stop, t_max or max_steps.
+
+    r1s, r2s, vs: (2, N+1) ping-pong buffers (row 0 holds the initial state); taus: (2, N+1)
+    with tau0 at half nodes in columns 0..N-1. M, inv_rho_M, ftau, gcos, dc, wm: per node.
+    rise_levels (sorted) / time_levels (sorted): where to copy the state into rise_out /
+    time_out (k, 4, N+1); hist (cap, N_HIST). final (4, N+1) receives the state at the end
+    of the dome stage. scal (8,) receives t_end, p1_end, V1_end, apex rise, apex velocity,
+    steps, history rows, time of the last output.
+    Returns the status code.
+    """
+    n = r1s.shape[1]
+    N = n - 1
+    inv_dth = 1.0 / dtheta_half            # 1 / (theta_{j+1} - theta_j)
+    dth2 = dtheta_half * dtheta_half
+    vh = np.zeros(n)       # v^{n+1/2}
+    Qh = np.zeros(n)       # flux at the half time step, nodes
+    r1h = np.zeros(n)      # geometry at the half time step
+    r2h = np.zeros(n)
+    acc = np.zeros(n)
+    F = np.zeros(n + 1)    # F[j + 1] = F_{j+1/2}, j = 0..N-1; F[0] = 0 (symmetry)
+    taulim = np.zeros(n)
+    atau_old = np.zeros(n)
+    atau_new = np.zeros(n)
+    winv = 1.0 / (r1s[0] * r1s[0] * r2s[0] * r2s[0])
+    vfac = np.zeros(n)
+    if visc > 0.0:
+        for j in range(N):
+            vfac[j] = visc * math.sqrt(rho * 0.25 * (r1s[0, j] + r1s[0, j + 1]) * (r2s[0, j] + r2s[0, j + 1]) / mu)
+    two_pi_3 = 2.0 * math.pi / 3.0
+    half_pi_rho = math.pi * rho
+    cur = 0
+    p1 = p1_0
+    V1 = V1_0
+    t = 0.0
+    wtau = 0.0
+    nrise = rise_levels.shape[0]
+    ntime = time_levels.shape[0]
+    krise = 0
+    ktime = 0
+    while ktime < ntime and time_levels[ktime] <= 0.0:
+        _interp_state(0.0, r1s[0], r2s[0], vs[0], taus[0], r1s[0], r2s[0], vs[0], taus[0],
+                      time_out[ktime])
+        ktime += 1
+    hcap = hist.shape[0]
+    hrow = 0
+    hstride = 1
+    min_dt2 = 1e300
+
+    # --- tau limit, F and the acceleration at t = 0 -----------------------------------
+    if has_tau:
+        for j in range(N):
+            r1m = 0.5 * (r1s[0, j] + r1s[0, j + 1])
+            r2m = 0.5 * (r2s[0, j] + r2s[0, j + 1])
+            lim = tau_limit(c, k, shear_rate_and_mean_pressure(mu, r1m, r2m, p1, p2, r1m, r2m)[1])  # (3.8)
+            taulim[j] = lim
+            tj = min(max(taus[0, j], -lim), lim)
+            taus[0, j] = tj
+            F[j + 1] = (r2m * r2m - r1m * r1m) * sin_half[j] * tj
+            min_dt2 = min(min_dt2, r1m * r2m * dth2[j])
+    for i in range(N):
+        ai = accel_pressure(p1, p2, sum_squares(r1s[0, i], r2s[0, i]), inv_rho_M[i])   # (3.6)
+        if has_tau:
+            at = ftau[i] * (F[i + 1] - F[i])
+            atau_old[i] = at
+            ai += at
+        if has_g:
+            ai -= gcos[i]
+        acc[i] = ai
+    acc[N] = 0.0
+    if want_hist:
+        _history_row(hist, 0, 0.0, 0.0, H, p1, V1, r1s[0], r2s[0], vs[0], taus[0], taulim, M,
+                     wm, dc, gcos, wtau, rho, half_pi_rho, has_g)
+        hrow = 1
+
+    dt_free = dt_first      # the step the motion limit allows
+    lim_d = motion * H
+    status = RUNNING
+    steps = 0
+    while status == RUNNING:
+        nxt = 1 - cur
+        r1c = r1s[cur]
+        r2c = r2s[cur]
+        vc = vs[cur]
+        tc = taus[cur]
+        r1n = r1s[nxt]
+        r2n = r2s[nxt]
+        vn = vs[nxt]
+        tn = taus[nxt]
+        # --- the time step ----------------------------------------------------------
+        dt = dt_free
+        if has_tau:
+            # (3.10): dt <= cfl * min_j dtheta_j / sqrt(mu / (rho r1 r2))
+            dt_cfl = cfl * math.sqrt(rho * min_dt2 / mu)
+            if dt > dt_cfl:
+                dt = dt_cfl
+        if t + dt > t_max:
+            dt = t_max - t
+        hit_time = False
+        if ktime < ntime and t + dt >= time_levels[ktime]:
+            dt = time_levels[ktime] - t
+            hit_time = True
+        if dt <= 0.0:
+            dt = 1e-300
+        # --- kick and drift: (2.7) with the midpoint flux --------------------------------
+        V = 0.0
+        dmax = 0.0
+        e1min = 1e300
+        for i in range(N):
+            vhi = vc[i] + 0.5 * dt * acc[i]
+            vh[i] = vhi
+            a1 = r1c[i]
+            a2 = r2c[i]
+            a11 = a1 * a1
+            a22 = a2 * a2
+            # (2.7) over dt/2 for the midpoint geometry; 1/(r1^2 r2^2) from the last step's
+            # midpoint is accurate enough for a predictor (its error is O(dt^3) a step)
+            hq = 0.5 * dt * flux(sum_squares(a1, a2), vhi) * winv[i]
+            b1 = a1 + hq * a22
+            b2 = a2 + hq * a11
+            b11 = b1 * b1
+            b22 = b2 * b2
+            Qm = flux(sum_squares(b1, b2), vhi)
+            r1h[i] = b1
+            r2h[i] = b2
+            Qh[i] = Qm
+            inv = 1.0 / (b11 * b22)
+            winv[i] = inv
+            dq = dt * Qm * inv                                                 # (2.7), midpoint
+            d1 = dq * b22
+            e1 = a1 + d1
+            e2 = a2 + dq * b11
+            # keep r2^3 - r1^3 = M exactly (2.6): one Newton step from the kinematic value
+            e2 -= (e2 * e2 * e2 - e1 * e1 * e1 - M[i]) * (b11 * inv) / 3.0
+            r1n[i] = e1
+            r2n[i] = e2
+            V += e1 * e1 * e1 * dc[i]
+            dmax = max(dmax, abs(d1))
+            e1min = min(e1min, e1)
+        bad = not e1min > 0.0
+        vh[N] = 0.0
+        Qh[N] = 0.0
+        r1n[N] = r1c[N]
+        r2n[N] = r2c[N]
+        r1h[N] = r1c[N]
+        r2h[N] = r2c[N]
+        V += r1n[N] ** 3 * dc[N]
+        V1n = V_fixed + two_pi_3 * V
+        p1n = adiabat(p1_0, V1_0, V1n, gamma)                                          # (3.9)
+        if bad or not (V1n > 0.0) or not math.isfinite(p1n):
+            status = FAILED
+            break
+        # --- tangential stress: (3.7), then the Coulomb limit (3.8) ------------------------
+        if has_tau:
+            min_dt2 = 1e300
+            for j in range(N):
+                r1m = 0.5 * (r1h[j] + r1h[j + 1])
+                r2m = 0.5 * (r2h[j] + r2h[j + 1])
+                q1 = 0.5 * (r1n[j] + r1n[j + 1])
+                q2 = 0.5 * (r2n[j] + r2n[j + 1])
+                # (3.7) at the midpoint geometry, p0 of (3.5) at the new one
+                A, p0 = shear_rate_and_mean_pressure(mu, r1m, r2m, p1n, p2, q1, q2)
+                tj = tc[j] + dt * A * (Qh[j + 1] - Qh[j]) * inv_dth[j]
+                lim = tau_limit(c, k, p0)                                                 # (3.8)
+                taulim[j] = lim
+                tj = min(max(tj, -lim), lim)
+                tn[j] = tj
+                if visc > 0.0:
+                    # numerical viscosity: tau_v = visc * (dtheta / c0) * A dQ/dtheta, with c0 the
+                    # speed (3.10) of the initial state (a travel time across the cell)
+                    tj += vfac[j] * A * (Qh[j + 1] - Qh[j])
+                F[j + 1] = (q2 * q2 - q1 * q1) * sin_half[j] * tj
+                min_dt2 = min(min_dt2, q1 * q2 * dth2[j])
+            tn[N] = 0.0
+        # --- new acceleration (3.6) and the second kick -----------------------------------
+        for i in range(N):
+            ai = accel_pressure(p1n, p2, sum_squares(r1n[i], r2n[i]), inv_rho_M[i])
+            if has_tau:
+                at = ftau[i] * (F[i + 1] - F[i])
+                atau_new[i] = at
+                ai += at
+            if has_g:
+                ai -= gcos[i]
+            acc[i] = ai
+            vn[i] = vh[i] + 0.5 * dt * ai
+        vn[N] = 0.0
+        if want_hist and has_tau:
+            # work done against the tangential forces over the step (exact for the kicks)
+            w = 0.0
+            for i in range(N):
+                w += wm[i] * (vc[i] + vn[i]) * (atau_old[i] + atau_new[i])
+            wtau -= 0.25 * dt * w
+            for i in range(N):
+                atau_old[i] = atau_new[i]
+        t_old = t
+        t += dt
+        steps += 1
+        p1_old = p1
+        V1_old = V1
+        p1 = p1n
+        V1 = V1n
+        # --- outputs, breakdown, stop ------------------------------------------------------
+        rise_c = r2c[0] - H
+        rise_n = r2n[0] - H
+        while krise < nrise and rise_n >= rise_levels[krise] and rise_n > rise_c:
+            s = (rise_levels[krise] - rise_c) / (rise_n - rise_c)
+            s = min(max(s, 0.0), 1.0)
+            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, rise_out[krise])
+            rise_time[krise] = t_old + s * dt
+            krise += 1
+        if hit_time:
+            _interp_state(1.0, r1c, r2c, vc, tc, r1n, r2n, vn, tn, time_out[ktime])
+            ktime += 1
+        v_apex_c = surface_speed(r2c[0], sum_squares(r1c[0], r2c[0]), vc[0])
+        v_apex_n = surface_speed(r2n[0], sum_squares(r1n[0], r2n[0]), vn[0])
+        if rise_n >= rise_break:
+            s = (rise_break - rise_c) / (rise_n - rise_c) if rise_n > rise_c else 1.0
+            s = min(max(s, 0.0), 1.0)
+            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, final)
+            t = t_old + s * dt
+            p1 = p1_old + s * (p1n - p1_old)
+            V1 = V1_old + s * (V1n - V1_old)
+            status = BREAKDOWN
+        elif v_apex_n <= 0.0:
+            s = v_apex_c / (v_apex_c - v_apex_n) if v_apex_c > v_apex_n else 1.0
+            s = min(max(s, 0.0), 1.0)
+            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, final)
+            t = t_old + s * dt
+            p1 = p1_old + s * (p1n - p1_old)
+            V1 = V1_old + s * (V1n - V1_old)
+            status = STOPPED
+        elif t >= t_max:
+            status = TIMEOUT
+        elif steps >= max_steps:
+            status = STEP_LIMIT
+        if want_hist:
+            if hrow >= hcap:        # keep every other row and record half as often
+                for q in range(hcap // 2):
+                    for col in range(N_HIST):
+                        hist[q, col] = hist[2 * q, col]
+                hrow = hcap // 2
+                hstride *= 2
+            if steps % hstride == 0 or status != RUNNING:
+                if status == BREAKDOWN or status == STOPPED:
+                    _history_row(hist, hrow, t, dt, H, p1, V1, final[0], final[1], final[2],
+                                 final[3], taulim, M, wm, dc, gcos, wtau, rho, half_pi_rho, has_g)
+                else:
+                    _history_row(hist, hrow, t, dt, H, p1, V1, r1n, r2n, vn, tn, taulim, M,
+                                 wm, dc, gcos, wtau, rho, half_pi_rho, has_g)
+                hrow += 1
+        cur = nxt
+        # --- the next step: the cavity wall moves at most `motion` * H -------------------
+        est = dt * lim_d / dmax if dmax > 0.0 else 1e300
+        dt_free = min(est, 1.25 * dt_free)
+    if status == TIMEOUT or status == STEP_LIMIT or status == FAILED:
+        src = cur if status != FAILED else 1 - cur
+        _interp_state(0.0, r1s[src], r2s[src], vs[src], taus[src], r1s[src], r2s[src], vs[src],
+                      taus[src], final)
+    S0 = sum_squares(final[0, 0], final[1, 0])
+    scal[0] = t
+    scal[1] = p1
+    scal[2] = V1
+    scal[3] = final[1, 0] - H
+    scal[4] = surface_speed(final[1, 0], S0, final[2, 0])
+    scal[5] = steps
+    scal[6] = hrow
+    scal[7] = krise
+    return status
