@@ -266,8 +266,10 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
                 tn[j] = tj
                 if visc > 0.0:
                     # numerical viscosity: tau_v = visc * (dtheta / c0) * A dQ/dtheta, with c0 the
-                    # speed (3.10) of the initial state (a travel time across the cell)
-                    tj += vfac[j] * A * (Qh[j + 1] - Qh[j])
+                    # speed (3.10) of the initial state (a travel time across the cell); the
+                    # stress that acts, tau0 + tau_v, obeys the Coulomb limit (3.8) too, so the
+                    # viscosity damps elastic ringing and leaves plastic flow alone
+                    tj = min(max(tj + vfac[j] * A * (Qh[j + 1] - Qh[j]), -lim), lim)
                 F[j + 1] = (q2 * q2 - q1 * q1) * sin_half[j] * tj
                 min_dt2 = min(min_dt2, q1 * q2 * dth2[j])
             tn[N] = 0.0

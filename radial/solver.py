@@ -107,11 +107,23 @@ class RadialResult:
         return "\n".join(lines)
 
 
-def _check_options(cells, cfl, motion, max_steps):
+def cfl_limit(visc: float) -> float:
+    """Largest stable Courant number of the scheme with numerical viscosity ``visc``.
+
+    Leapfrog with the viscous stress taken at the half step is stable for
+    cfl <= sqrt(1 + 4 visc^2) - 2 visc on a uniform grid; the light node on the axis lowers
+    that by about 7% (measured at 6400 cells, docs/theory.md); 0.9 x the formula is allowed."""
+    return 0.9 * (math.sqrt(1.0 + 4.0 * visc * visc) - 2.0 * visc)
+
+
+def _check_options(cells, cfl, motion, max_steps, visc):
     if isinstance(cells, bool) or not isinstance(cells, (int, np.integer)) or not 2 <= cells <= 10**6:
         raise SolverOptionError(f"cells = {cells!r}: it must be an integer from 2 to 1000000")
-    if not (isinstance(cfl, (int, float)) and 0 < cfl <= 1):
-        raise SolverOptionError(f"cfl = {cfl!r}: it must be a number in (0, 1]")
+    if not (isinstance(visc, (int, float)) and 0 <= visc <= 0.5):
+        raise SolverOptionError(f"visc = {visc!r}: it must be a number in [0, 0.5]")
+    if not (isinstance(cfl, (int, float)) and 0 < cfl <= cfl_limit(visc)):
+        raise SolverOptionError(f"cfl = {cfl!r}: it must be a number in (0, {cfl_limit(visc):.3f}] "
+                                f"(the stability limit with visc = {visc:g})")
     if not (isinstance(motion, (int, float)) and 0 < motion <= 0.1):
         raise SolverOptionError(f"motion = {motion!r}: it must be a number in (0, 0.1]")
     if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
@@ -120,7 +132,7 @@ def _check_options(cells, cfl, motion, max_steps):
 
 def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = False,
           profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(), frame_times=(),
-          heap: bool = False, heap_bins: int = 400, cfl: float = 0.8, motion: float = 0.003, visc: float = 0.1, grid: str = "wave",
+          heap: bool = False, heap_bins: int = 400, cfl: float = 0.75, motion: float = 0.003, visc: float = 0.05, grid: str = "wave",
           max_steps: int = 20_000_000) -> RadialResult:
     """Run the radial model on a scene (a Scene, a shipped scene's name or a path).
 
@@ -133,7 +145,7 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
     """
     t_start = _time.perf_counter()
     scene = load_scene(scene)
-    _check_options(cells, cfl, motion, max_steps)
+    _check_options(cells, cfl, motion, max_steps, visc)
     if grid not in GRIDS:
         raise SolverOptionError(f"grid = {grid!r}: it must be one of {', '.join(GRIDS)}")
     v = scene.values

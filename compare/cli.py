@@ -1,0 +1,102 @@
+"""The `compare` command line.
+
+    compare list
+    compare run SCENE [--only radial|fem2d] [--resolution coarse|medium|fine] [--cells N] [--out DIR]
+
+Bad input (an unknown scene, a bad value, an unknown key or option, an unreadable file) ends
+with exit status 2 and one message naming the file, the key and what is allowed; no traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import difflib
+import sys
+from pathlib import Path
+
+import radial
+from radial.scene import SceneError, load_scene, scene_names
+
+from .outputs import OutputError
+
+RESOLUTIONS = ("coarse", "medium", "fine")
+MODELS = ("radial", "fem2d")
+
+
+class UsageError(Exception):
+    """Bad command-line input: printed as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):                      # argparse would print usage and exit 2
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _cells(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--cells {text!r}: it must be an integer from 2 to 1000000") from None
+    if not 2 <= n <= 10**6:
+        raise argparse.ArgumentTypeError(f"--cells {n}: it must be an integer from 2 to 1000000")
+    return n
+
+
+def _choice(options):
+    def f(text):
+        if text in options:
+            return text
+        close = difflib.get_close_matches(text, options, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise argparse.ArgumentTypeError(f"{text!r}{hint}: it must be one of {', '.join(options)}")
+    return f
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="compare", description="Ejection explosions: the radial model of Guzhov & "
+                "Korotkov (1975) and its finite-element reference, side by side.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {radial.__version__}")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    sub.required = True
+    sub.add_parser("list", help="the shipped scenes, one a line, with title and source")
+    r = sub.add_parser("run", help="run a scene with both models (or --only one) and write the outputs")
+    r.add_argument("scene", help="a shipped scene's name (see `compare list`) or a path to a TOML file")
+    r.add_argument("--only", type=_choice(MODELS), help="run only this model")
+    r.add_argument("--resolution", type=_choice(RESOLUTIONS), default=None,
+                   help="fem2d mesh preset (default: coarse)")
+    r.add_argument("--cells", type=_cells, default=200, help="radial model: cells in theta (default 200)")
+    r.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>/)")
+    return p
+
+
+def cmd_list(args) -> int:
+    for name in scene_names():
+        s = load_scene(name)
+        src = s.source.get("scene", "")
+        print(f"{name:16s} {s.title}" + (f"  [{src}]" if src else ""))
+    return 0
+
+
+def cmd_run(args) -> int:
+    from .run import run_scene
+    scene = load_scene(args.scene)
+    out = args.out if args.out is not None else Path("runs") / scene.name
+    run_scene(scene, out=out, only=args.only, cells=args.cells,
+              resolution=args.resolution or "coarse")
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return {"list": cmd_list, "run": cmd_run}[args.command](args)
+    except (UsageError, SceneError, OutputError, radial.SolverOptionError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
