@@ -35,15 +35,18 @@ from .equations import (accel_pressure, adiabat, centre_of_mass, flux, shear_rat
 # assumes finite numbers, so the checks for NaN and infinity stay.
 FAST = {"reassoc", "contract", "arcp", "nsz"}
 
+# a ray's cavity wall is held at FLOOR x the initial cavity radius (see _hold_at_floor)
+FLOOR = 0.5
+
 # status codes returned by run_dome (words in radial.solver.OUTCOMES)
 RUNNING, BREAKDOWN, STOPPED, TIMEOUT, STEP_LIMIT, FAILED = 0, 1, 2, 3, 4, 5
 
 # history columns
-H_T, H_RISE, H_VAPEX, H_P1, H_V1, H_KE, H_KEFIELD, H_PEG, H_WTAU, H_PLASTIC, H_DT = range(11)
-N_HIST = 11
+H_T, H_RISE, H_VAPEX, H_P1, H_V1, H_KE, H_KEFIELD, H_PEG, H_WTAU, H_PLASTIC, H_DT, H_DPLAST = range(12)
+N_HIST = 12
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _interp_state(s, r1a, r2a, va, ta, r1b, r2b, vb, tb, out):
     """out[0..3] = (1 - s) * a + s * b for r1, r2, v0, tau0."""
     n = r1a.shape[0]
@@ -56,9 +59,9 @@ def _interp_state(s, r1a, r2a, va, ta, r1b, r2b, vb, tb, out):
     out[3, n - 1] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _history_row(hist, row, t, dt, H, p1, V1, r1, r2, v, tau, taulim, M, wm, dc, gcos, wtau,
-                 rho, half_pi_rho, has_g):
+                 dplast, rho, half_pi_rho, has_g):
     """Append one row of scalar diagnostics (only when histories were asked for)."""
     n = r1.shape[0]
     ke = 0.0
@@ -90,10 +93,166 @@ def _history_row(hist, row, t, dt, H, p1, V1, r1, r2, v, tau, taulim, M, wm, dc,
     hist[row, H_WTAU] = wtau
     hist[row, H_PLASTIC] = nplast / (n - 1)
     hist[row, H_DT] = dt
+    hist[row, H_DPLAST] = dplast
 
 
-@njit(cache=True, fastmath=FAST)
-def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dtheta_half,
+@njit(cache=True, fastmath=FAST, error_model="numpy")
+def _kick_drift(N, dt, vc, acc, r1c, r2c, M, dc, winv, vh, r1h, r2h, Qh, r1n, r2n):
+    """First kick v^{n+1/2} = v^n + dt/2 a^n, then the drift of r1 and r2 by (2.7) with the
+    flux at the midpoint geometry. Returns sum r1^3 dc (the loop has no max or min in it, so
+    that the compiler vectorises it; see _extremes)."""
+    V = 0.0
+    for i in range(N):
+        vhi = vc[i] + 0.5 * dt * acc[i]
+        vh[i] = vhi
+        a1 = r1c[i]
+        a2 = r2c[i]
+        a11 = a1 * a1
+        a22 = a2 * a2
+        # (2.7) over dt/2 for the midpoint geometry; 1/(r1^2 r2^2) from the last step's
+        # midpoint is accurate enough for a predictor (its error is O(dt^3) a step)
+        hq = 0.5 * dt * flux(sum_squares(a1, a2), vhi) * winv[i]
+        b1 = a1 + hq * a22
+        b2 = a2 + hq * a11
+        b11 = b1 * b1
+        b22 = b2 * b2
+        Qm = flux(sum_squares(b1, b2), vhi)
+        r1h[i] = b1
+        r2h[i] = b2
+        Qh[i] = Qm
+        inv = 1.0 / (b11 * b22)
+        winv[i] = inv
+        dq = dt * Qm * inv                                                 # (2.7), midpoint
+        d1 = dq * b22
+        e1 = a1 + d1
+        e2 = a2 + dq * b11
+        # keep r2^3 - r1^3 = M exactly (2.6): one Newton step from the kinematic value
+        e2 -= (e2 * e2 * e2 - e1 * e1 * e1 - M[i]) * (b11 * inv) / 3.0
+        r1n[i] = e1
+        r2n[i] = e2
+        V += e1 * e1 * e1 * dc[i]
+    return V
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy")
+def _extremes(N, r1c, r1n, r2n, dth2, want_cfl):
+    """Largest move of the cavity wall, smallest cavity radius and, for the CFL limit (3.10),
+    min_j dtheta_j^2 r1 r2 at the half nodes. Kept apart from the other loops, which a max
+    or min would keep from being vectorised; four running extremes shorten the chains."""
+    d0 = d1 = d2 = d3 = 0.0
+    e0 = e1 = e2 = e3 = 1e300
+    m0 = m1 = m2 = m3 = 1e300
+    n4 = N - N % 4
+    for i in range(0, n4, 4):
+        a0 = abs(r1n[i] - r1c[i])
+        a1 = abs(r1n[i + 1] - r1c[i + 1])
+        a2 = abs(r1n[i + 2] - r1c[i + 2])
+        a3 = abs(r1n[i + 3] - r1c[i + 3])
+        d0 = a0 if a0 > d0 else d0
+        d1 = a1 if a1 > d1 else d1
+        d2 = a2 if a2 > d2 else d2
+        d3 = a3 if a3 > d3 else d3
+        e0 = r1n[i] if r1n[i] < e0 else e0
+        e1 = r1n[i + 1] if r1n[i + 1] < e1 else e1
+        e2 = r1n[i + 2] if r1n[i + 2] < e2 else e2
+        e3 = r1n[i + 3] if r1n[i + 3] < e3 else e3
+    for i in range(n4, N):
+        a0 = abs(r1n[i] - r1c[i])
+        d0 = a0 if a0 > d0 else d0
+        e0 = r1n[i] if r1n[i] < e0 else e0
+    if want_cfl:
+        for j in range(0, n4, 4):
+            q0 = (r1n[j] + r1n[j + 1]) * (r2n[j] + r2n[j + 1]) * dth2[j]
+            q1 = (r1n[j + 1] + r1n[j + 2]) * (r2n[j + 1] + r2n[j + 2]) * dth2[j + 1]
+            q2 = (r1n[j + 2] + r1n[j + 3]) * (r2n[j + 2] + r2n[j + 3]) * dth2[j + 2]
+            q3 = (r1n[j + 3] + r1n[j + 4]) * (r2n[j + 3] + r2n[j + 4]) * dth2[j + 3]
+            m0 = q0 if q0 < m0 else m0
+            m1 = q1 if q1 < m1 else m1
+            m2 = q2 if q2 < m2 else m2
+            m3 = q3 if q3 < m3 else m3
+        for j in range(n4, N):
+            q0 = (r1n[j] + r1n[j + 1]) * (r2n[j] + r2n[j + 1]) * dth2[j]
+            m0 = q0 if q0 < m0 else m0
+    dmax = max(max(d0, d1), max(d2, d3))
+    e1min = min(min(e0, e1), min(e2, e3))
+    mdt2 = 0.25 * min(min(m0, m1), min(m2, m3))
+    return dmax, e1min, mdt2
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy")
+def _shear(N, dt, mu, c, k, p1n, p2, visc, r1h, r2h, r1n, r2n, Qh, tc, tn, taulim, F, inv_dth,
+           vfac, sin_half, vol_half, want_diss):
+    """tau0 at the half nodes by (3.7), clipped by (3.8); the fluxes F = (r2^2 - r1^2) sin tau.
+
+    With want_diss, returns the work of the Coulomb limit in this step: the return from the
+    elastic trial stress removes the plastic strain (trial - tau0) / mu under the stress tau0,
+    sum_j V_j tau0 (trial - tau0) / mu >= 0 (V_j the volume between the rays)."""
+    diss = 0.0
+    for j in range(N):
+        r1m = 0.5 * (r1h[j] + r1h[j + 1])
+        r2m = 0.5 * (r2h[j] + r2h[j + 1])
+        q1 = 0.5 * (r1n[j] + r1n[j + 1])
+        q2 = 0.5 * (r2n[j] + r2n[j + 1])
+        # (3.7) at the midpoint geometry, p0 of (3.5) at the new one
+        A, p0 = shear_rate_and_mean_pressure(mu, r1m, r2m, p1n, p2, q1, q2)
+        dQ = Qh[j + 1] - Qh[j]
+        trial = tc[j] + dt * A * dQ * inv_dth[j]
+        lim = tau_limit(c, k, p0)                                                 # (3.8)
+        taulim[j] = lim
+        tj = min(max(trial, -lim), lim)
+        tn[j] = tj
+        if want_diss:
+            diss += vol_half[j] * tj * (trial - tj)
+        if visc > 0.0:
+            # numerical viscosity: tau_v = visc * (dtheta / c0) * A dQ/dtheta, with c0 the
+            # speed (3.10) of the initial state (a travel time across the cell); the stress
+            # that acts, tau0 + tau_v, obeys the Coulomb limit (3.8) too, so the viscosity
+            # damps elastic ringing and leaves plastic flow alone
+            tj = min(max(tj + vfac[j] * A * dQ, -lim), lim)
+        F[j + 1] = (q2 * q2 - q1 * q1) * sin_half[j] * tj
+    tn[N] = 0.0
+    return diss / mu
+
+
+@njit(cache=True, error_model="numpy")
+def _hold_at_floor(N, floor, r1n, r2n, M, dc, vh, Qh, held):
+    """Rays whose cavity wall would pass below ``floor`` are held there: r1 = floor, r2 from
+    (2.6), no inward velocity. Returns the change of sum r1^3 dc and the number of rays held.
+    (Long, nearly horizontal rays with a slow inward v0 move their inner end fast by (2.7):
+    without this the cavity would close along them; see docs/limits.md.)"""
+    dV = 0.0
+    nh = 0
+    for i in range(N):
+        held[i] = False
+        if r1n[i] < floor:
+            dV += (floor ** 3 - r1n[i] ** 3) * dc[i]
+            r1n[i] = floor
+            r2n[i] = np.cbrt(floor ** 3 + M[i])
+            if vh[i] < 0.0:
+                vh[i] = 0.0
+            Qh[i] = 0.0
+            held[i] = True
+            nh += 1
+    return dV, nh
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy")
+def _kick(N, dt, p1n, p2, r1n, r2n, inv_rho_M, F, ftau, gcos, vh, acc, vn, atau, has_tau, has_g):
+    """a^{n+1} by (3.6) and the second kick v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}."""
+    for i in range(N):
+        ai = accel_pressure(p1n, p2, sum_squares(r1n[i], r2n[i]), inv_rho_M[i])
+        if has_tau:
+            at = ftau[i] * (F[i + 1] - F[i])
+            atau[i] = at
+            ai += at
+        if has_g:
+            ai -= gcos[i]
+        acc[i] = ai
+        vn[i] = vh[i] + 0.5 * dt * ai
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy")
+def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dtheta_half, vol_half,
              p1_0, V1_0, V_fixed, gamma, p2, rho, mu, c, k, H, rise_break, t_max, max_steps,
              cfl, motion, dt_first, visc, has_tau, has_g,
              rise_levels, rise_out, rise_time, time_levels, time_out,
@@ -128,11 +287,23 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
             vfac[j] = visc * math.sqrt(rho * 0.25 * (r1s[0, j] + r1s[0, j + 1]) * (r2s[0, j] + r2s[0, j + 1]) / mu)
     two_pi_3 = 2.0 * math.pi / 3.0
     half_pi_rho = math.pi * rho
-    cur = 0
+    # ping-pong state: separate 1D arrays (c: current, n: next), swapped after each step
+    r1c = r1s[0].copy()
+    r2c = r2s[0].copy()
+    vc = vs[0].copy()
+    tc = taus[0].copy()
+    r1n = r1c.copy()
+    r2n = r2c.copy()
+    vn = vc.copy()
+    tn = np.zeros(n)   # stays zero when the scene has no tangential stress
     p1 = p1_0
     V1 = V1_0
     t = 0.0
     wtau = 0.0
+    dplast = 0.0
+    r1_floor = FLOOR * r1s[0, 0]
+    held = np.zeros(n, np.bool_)
+    n_held_steps = 0
     nrise = rise_levels.shape[0]
     ntime = time_levels.shape[0]
     krise = 0
@@ -169,7 +340,7 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
     acc[N] = 0.0
     if want_hist:
         _history_row(hist, 0, 0.0, 0.0, H, p1, V1, r1s[0], r2s[0], vs[0], taus[0], taulim, M,
-                     wm, dc, gcos, wtau, rho, half_pi_rho, has_g)
+                     wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g)
         hrow = 1
 
     dt_free = dt_first      # the step the motion limit allows
@@ -177,15 +348,6 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
     status = RUNNING
     steps = 0
     while status == RUNNING:
-        nxt = 1 - cur
-        r1c = r1s[cur]
-        r2c = r2s[cur]
-        vc = vs[cur]
-        tc = taus[cur]
-        r1n = r1s[nxt]
-        r2n = r2s[nxt]
-        vn = vs[nxt]
-        tn = taus[nxt]
         # --- the time step ----------------------------------------------------------
         dt = dt_free
         if has_tau:
@@ -202,47 +364,21 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
         if dt <= 0.0:
             dt = 1e-300
         # --- kick and drift: (2.7) with the midpoint flux --------------------------------
-        V = 0.0
-        dmax = 0.0
-        e1min = 1e300
-        for i in range(N):
-            vhi = vc[i] + 0.5 * dt * acc[i]
-            vh[i] = vhi
-            a1 = r1c[i]
-            a2 = r2c[i]
-            a11 = a1 * a1
-            a22 = a2 * a2
-            # (2.7) over dt/2 for the midpoint geometry; 1/(r1^2 r2^2) from the last step's
-            # midpoint is accurate enough for a predictor (its error is O(dt^3) a step)
-            hq = 0.5 * dt * flux(sum_squares(a1, a2), vhi) * winv[i]
-            b1 = a1 + hq * a22
-            b2 = a2 + hq * a11
-            b11 = b1 * b1
-            b22 = b2 * b2
-            Qm = flux(sum_squares(b1, b2), vhi)
-            r1h[i] = b1
-            r2h[i] = b2
-            Qh[i] = Qm
-            inv = 1.0 / (b11 * b22)
-            winv[i] = inv
-            dq = dt * Qm * inv                                                 # (2.7), midpoint
-            d1 = dq * b22
-            e1 = a1 + d1
-            e2 = a2 + dq * b11
-            # keep r2^3 - r1^3 = M exactly (2.6): one Newton step from the kinematic value
-            e2 -= (e2 * e2 * e2 - e1 * e1 * e1 - M[i]) * (b11 * inv) / 3.0
-            r1n[i] = e1
-            r2n[i] = e2
-            V += e1 * e1 * e1 * dc[i]
-            dmax = max(dmax, abs(d1))
-            e1min = min(e1min, e1)
-        bad = not e1min > 0.0
+        V = _kick_drift(N, dt, vc, acc, r1c, r2c, M, dc, winv, vh, r1h, r2h, Qh, r1n, r2n)
         vh[N] = 0.0
         Qh[N] = 0.0
         r1n[N] = r1c[N]
         r2n[N] = r2c[N]
         r1h[N] = r1c[N]
         r2h[N] = r2c[N]
+        dmax, e1min, mdt2 = _extremes(N, r1c, r1n, r2n, dth2, has_tau)
+        nheld = 0
+        if e1min < r1_floor:
+            dV, nheld = _hold_at_floor(N, r1_floor, r1n, r2n, M, dc, vh, Qh, held)
+            V += dV
+            n_held_steps += 1
+            e1min = r1_floor
+        bad = not e1min > 0.0
         V += r1n[N] ** 3 * dc[N]
         V1n = V_fixed + two_pi_3 * V
         p1n = adiabat(p1_0, V1_0, V1n, gamma)                                          # (3.9)
@@ -251,40 +387,17 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
             break
         # --- tangential stress: (3.7), then the Coulomb limit (3.8) ------------------------
         if has_tau:
-            min_dt2 = 1e300
-            for j in range(N):
-                r1m = 0.5 * (r1h[j] + r1h[j + 1])
-                r2m = 0.5 * (r2h[j] + r2h[j + 1])
-                q1 = 0.5 * (r1n[j] + r1n[j + 1])
-                q2 = 0.5 * (r2n[j] + r2n[j + 1])
-                # (3.7) at the midpoint geometry, p0 of (3.5) at the new one
-                A, p0 = shear_rate_and_mean_pressure(mu, r1m, r2m, p1n, p2, q1, q2)
-                tj = tc[j] + dt * A * (Qh[j + 1] - Qh[j]) * inv_dth[j]
-                lim = tau_limit(c, k, p0)                                                 # (3.8)
-                taulim[j] = lim
-                tj = min(max(tj, -lim), lim)
-                tn[j] = tj
-                if visc > 0.0:
-                    # numerical viscosity: tau_v = visc * (dtheta / c0) * A dQ/dtheta, with c0 the
-                    # speed (3.10) of the initial state (a travel time across the cell); the
-                    # stress that acts, tau0 + tau_v, obeys the Coulomb limit (3.8) too, so the
-                    # viscosity damps elastic ringing and leaves plastic flow alone
-                    tj = min(max(tj + vfac[j] * A * (Qh[j + 1] - Qh[j]), -lim), lim)
-                F[j + 1] = (q2 * q2 - q1 * q1) * sin_half[j] * tj
-                min_dt2 = min(min_dt2, q1 * q2 * dth2[j])
+            dplast += _shear(N, dt, mu, c, k, p1n, p2, visc, r1h, r2h, r1n, r2n, Qh, tc, tn, taulim, F,
+                             inv_dth, vfac, sin_half, vol_half, want_hist)
+            min_dt2 = mdt2
             tn[N] = 0.0
         # --- new acceleration (3.6) and the second kick -----------------------------------
-        for i in range(N):
-            ai = accel_pressure(p1n, p2, sum_squares(r1n[i], r2n[i]), inv_rho_M[i])
-            if has_tau:
-                at = ftau[i] * (F[i + 1] - F[i])
-                atau_new[i] = at
-                ai += at
-            if has_g:
-                ai -= gcos[i]
-            acc[i] = ai
-            vn[i] = vh[i] + 0.5 * dt * ai
+        _kick(N, dt, p1n, p2, r1n, r2n, inv_rho_M, F, ftau, gcos, vh, acc, vn, atau_new, has_tau, has_g)
         vn[N] = 0.0
+        if nheld > 0:
+            for i in range(N):
+                if held[i] and vn[i] < 0.0:
+                    vn[i] = 0.0
         if want_hist and has_tau:
             # work done against the tangential forces over the step (exact for the kicks)
             w = 0.0
@@ -344,19 +457,23 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
             if steps % hstride == 0 or status != RUNNING:
                 if status == BREAKDOWN or status == STOPPED:
                     _history_row(hist, hrow, t, dt, H, p1, V1, final[0], final[1], final[2],
-                                 final[3], taulim, M, wm, dc, gcos, wtau, rho, half_pi_rho, has_g)
+                                 final[3], taulim, M, wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g)
                 else:
                     _history_row(hist, hrow, t, dt, H, p1, V1, r1n, r2n, vn, tn, taulim, M,
-                                 wm, dc, gcos, wtau, rho, half_pi_rho, has_g)
+                                 wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g)
                 hrow += 1
-        cur = nxt
+        r1c, r1n = r1n, r1c
+        r2c, r2n = r2n, r2c
+        vc, vn = vn, vc
+        tc, tn = tn, tc
         # --- the next step: the cavity wall moves at most `motion` * H -------------------
         est = dt * lim_d / dmax if dmax > 0.0 else 1e300
         dt_free = min(est, 1.25 * dt_free)
     if status == TIMEOUT or status == STEP_LIMIT or status == FAILED:
-        src = cur if status != FAILED else 1 - cur
-        _interp_state(0.0, r1s[src], r2s[src], vs[src], taus[src], r1s[src], r2s[src], vs[src],
-                      taus[src], final)
+        if status == FAILED:     # keep the last good state, not the failed one
+            _interp_state(0.0, r1c, r2c, vc, tc, r1c, r2c, vc, tc, final)
+        else:
+            _interp_state(0.0, r1c, r2c, vc, tc, r1c, r2c, vc, tc, final)
     S0 = sum_squares(final[0, 0], final[1, 0])
     scal[0] = t
     scal[1] = p1
@@ -366,4 +483,5 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
     scal[5] = steps
     scal[6] = hrow
     scal[7] = krise
+    scal[8] = n_held_steps
     return status

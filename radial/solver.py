@@ -34,7 +34,7 @@ HISTORY_FIELDS = {
     "time": "s", "apex_rise": "m", "apex_velocity": "m/s", "cavity_pressure": "Pa",
     "cavity_volume": "m^3", "kinetic_energy": "J", "field_kinetic_energy": "J",
     "gravity_energy": "J", "friction_work": "J", "plastic_fraction": "1", "dt": "s",
-    "gas_energy": "J", "gas_work": "J", "ambient_work": "J",
+    "gas_energy": "J", "gas_work": "J", "ambient_work": "J", "plastic_dissipation": "J",
 }
 
 
@@ -177,6 +177,9 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
     ftau = 1.5 / (rho * M * dc)
     gcos = g * np.cos(theta)
     sin_half = np.sin(half)
+    # volume of the medium between neighbouring rays (for the plastic dissipation)
+    vol_half = np.zeros(n)
+    vol_half[:N] = 2.0 * math.pi / 3.0 * 0.5 * (M[:-1] + M[1:]) * (np.cos(theta[:-1]) - np.cos(theta[1:]))
 
     v0 = np.zeros(n)
     if alpha > 0:
@@ -217,14 +220,14 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
     time_out = np.zeros((tlev.size, 4, n))
     hist = np.zeros((8192 if history else 1, K.N_HIST))
     final = np.zeros((4, n))
-    scal = np.zeros(8)
+    scal = np.zeros(9)
 
-    status = K.run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth,
+    status = K.run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth, vol_half,
                         p1_0, V1_0, V_fixed, gamma, p2, rho, mu, c, k, H, rise_break, t_max,
                         int(max_steps), float(cfl), float(motion), dt_first, float(visc), has_tau, has_g,
                         levels, rise_out, rise_time, tlev, time_out, hist, history, final, scal)
 
-    t_end, p1_end, V1_end, rise_end, vapex_end, steps, hrows, nrise = scal
+    t_end, p1_end, V1_end, rise_end, vapex_end, steps, hrows, nrise, nheld = scal
     r1f, r2f, vf, tauf = final
     r0f = eq.centre_of_mass(r1f, r2f)
     notes = []
@@ -255,7 +258,10 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
             notes.append("no friction (k = 0): no slope stands, the slope correction is not applied")
         if b.theta_plus >= theta0 * (1 - 1e-9) or b.theta_plus > theta[-2]:
             notes.append("theta+ reached the edge of the moving region theta0: R+ is set by theta0")
-    elif status == K.TIMEOUT:
+    if nheld > 0:
+        notes.append(f"the cavity wall was held at {K.FLOOR:g} r1(0) on some rays in {int(nheld)} steps "
+                     "(long rays falling back: outside the model's validity, docs/limits.md)")
+    if status == K.TIMEOUT:
         notes.append(f"max_time = {t_max:.4g} s reached before breakdown")
     elif status == K.STEP_LIMIT:
         notes.append(f"max_steps = {max_steps} reached before breakdown")
@@ -268,7 +274,8 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
             ("time", K.H_T), ("apex_rise", K.H_RISE), ("apex_velocity", K.H_VAPEX),
             ("cavity_pressure", K.H_P1), ("cavity_volume", K.H_V1), ("kinetic_energy", K.H_KE),
             ("field_kinetic_energy", K.H_KEFIELD), ("gravity_energy", K.H_PEG),
-            ("friction_work", K.H_WTAU), ("plastic_fraction", K.H_PLASTIC), ("dt", K.H_DT))}
+            ("friction_work", K.H_WTAU), ("plastic_fraction", K.H_PLASTIC), ("dt", K.H_DT),
+            ("plastic_dissipation", K.H_DPLAST))}
         hd["gas_energy"] = hd["cavity_pressure"] * hd["cavity_volume"] / (gamma - 1.0)
         hd["gas_work"] = hd["gas_energy"][0] - hd["gas_energy"]            # adiabatic, exact
         hd["ambient_work"] = p2 * (hd["cavity_volume"] - hd["cavity_volume"][0])

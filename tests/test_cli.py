@@ -1,0 +1,57 @@
+"""The command line as a user meets it."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from compare.cli import main
+
+
+def run_cli(*args):
+    p = subprocess.run([sys.executable, "-m", "compare.cli", *args], capture_output=True, text=True)
+    return p.returncode, p.stdout, p.stderr
+
+
+def test_list_shows_the_scenes(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) >= 5
+    assert any(line.startswith("schooner") for line in out)
+
+
+def test_run_radial_writes_metrics(tmp_path, capsys):
+    assert main(["run", "sand-404", "--only", "radial", "--cells", "100", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    for word in ("outcome", "R+", "final crater radius", "breakdown time", "apex velocity", "wall time"):
+        assert word in out
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["scene"] == "sand-404"
+    assert m["radial"]["cells"] == 100
+    assert m["resolved_scene"]["charge"]["depth"] == 0.078
+    assert not list(tmp_path.glob("*.part"))
+
+
+@pytest.mark.parametrize("args,words", [
+    (["run", "no-such-scene", "--only", "radial"], ["no-such-scene", "Shipped scenes"]),
+    (["run", "schooer", "--only", "radial"], ["schooner"]),
+    (["run", "sand-404", "--cells", "zero"], ["--cells", "integer"]),
+    (["run", "sand-404", "--only", "fem"], ["fem2d"]),
+    (["run", "sand-404", "--resolution", "ultra"], ["coarse", "medium", "fine"]),
+    (["run", "sand-404", "--bogus"], ["--bogus"]),
+    (["frobnicate"], ["frobnicate"]),
+])
+def test_bad_input_exits_2_without_traceback(args, words):
+    code, out, err = run_cli(*args)
+    assert code == 2
+    assert "Traceback" not in err
+    for w in words:
+        assert w in err, (w, err)
+
+
+def test_bad_scene_file(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text('name = "x"\n[charge]\ndepth = -1\n')
+    code, out, err = run_cli("run", str(p), "--only", "radial", "--out", str(tmp_path / "o"))
+    assert code == 2 and "charge.depth" in err and str(p) in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
