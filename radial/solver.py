@@ -111,9 +111,10 @@ def cfl_limit(visc: float) -> float:
     """Largest stable Courant number of the scheme with numerical viscosity ``visc``.
 
     Leapfrog with the viscous stress taken at the half step is stable for
-    cfl <= sqrt(1 + 4 visc^2) - 2 visc on a uniform grid; the light node on the axis lowers
-    that by about 7% (measured at 6400 cells, docs/theory.md); 0.9 x the formula is allowed."""
-    return 0.9 * (math.sqrt(1.0 + 4.0 * visc * visc) - 2.0 * visc)
+    about cfl <= sqrt(1 + 4 visc^2) - 2 visc on a uniform grid; the light node on the axis
+    lowers that (measured at 6400 cells: benchmarks/radial_scheme_study.py); 0.85 x the
+    formula is allowed."""
+    return 0.85 * (math.sqrt(1.0 + 4.0 * visc * visc) - 2.0 * visc)
 
 
 def _check_options(cells, cfl, motion, max_steps, visc):

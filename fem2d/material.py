@@ -1,0 +1,143 @@
+"""The material at the quadrature points: incompressible, elastic (shear modulus mu),
+perfectly plastic with the yield condition sqrt(J2) <= c + k p (zero dilatancy).
+
+Tensors in axisymmetry, Mandel 4-vectors [rr, zz, tt, sqrt(2) rz] (tt = hoop), so that the
+tensor contraction is the dot product. The displacement-increment gradient of a step is the
+"g-vector" g = [G_rr, G_rz, G_zr, G_zz, G_tt] with G = grad_n du (G_tt = du_r / r).
+
+Update of a step (Hughes & Winget 1980, incrementally objective):
+    F = I + G,  F_half = I + G / 2,  L = G F_half^-1,
+    de = sym(L)  (strain increment),  w = skew(L)_rz  (spin),
+    Q = (I - W/2)^-1 (I + W/2)  (a rotation in the rz plane),
+    s_trial = Q s_n Q^T + 2 mu dev(de),
+    radial return:  s = s_trial * min(1, tau_y / tau_trial),
+    tau_trial = |s_trial| / sqrt(2) = sqrt(J2(s_trial)),  tau_y = max(c + k p, 0),
+at the current pressure p (compression positive; the mixed formulation's pressure unknown).
+The Cauchy stress is sigma = s - p I; the first Piola stress on the configuration at the
+start of the step, P = J sigma F^-T, is what the momentum balance integrates.
+
+Consistent tangent: d(de) = sym(F_half^-1 dG F_half^-1) exactly (G and F_half commute); the
+radial return
+gives ds = D_alg d(de) + (ds/dp) dp with D_alg = 2 mu P_dev (elastic) or
+2 mu beta (P_dev - n n) (plastic, beta = tau_y / tau_trial, n = s_trial / |s_trial|) and
+ds/dp = sqrt(2) k n (plastic, tau_y > 0). The rotation of s_n is left out of the tangent
+(it is second order in a step).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+S2 = np.sqrt(2.0)
+M_VEC = np.array([1.0, 1.0, 1.0, 0.0])            # identity in Mandel form
+P_DEV = np.eye(4) - np.outer(M_VEC, M_VEC) / 3.0   # deviatoric projector
+
+
+def split_g(g):
+    """F components from the g-vector (..., 5): Frr, Frz, Fzr, Fzz, Ftt."""
+    return 1.0 + g[0], g[1], g[2], 1.0 + g[3], 1.0 + g[4]
+
+
+def jacobian(g):
+    """J = det F for the axisymmetric F (incremental volume ratio) and dJ/dg (5, ...)."""
+    Frr, Frz, Fzr, Fzz, Ftt = split_g(g)
+    det2 = Frr * Fzz - Frz * Fzr
+    J = det2 * Ftt
+    dJ = np.array([Ftt * Fzz, -Ftt * Fzr, -Ftt * Frz, Ftt * Frr, det2])
+    return J, dJ
+
+
+def strain_increment(g):
+    """Hughes-Winget strain increment de (Mandel 4, ...), spin w (rz), and E = d(de)/dg (4, 5, ...)."""
+    Grr, Grz, Gzr, Gzz, Gtt = g
+    a, b, c, d = 1.0 + 0.5 * Grr, 0.5 * Grz, 0.5 * Gzr, 1.0 + 0.5 * Gzz       # F_half (rz block)
+    det = a * d - b * c
+    ia, ib, ic, id_ = d / det, -b / det, -c / det, a / det                    # F_half^-1
+    # L = G F_half^-1 (rz block), hoop: Gtt / (1 + Gtt / 2)
+    Lrr = Grr * ia + Grz * ic
+    Lrz = Grr * ib + Grz * id_
+    Lzr = Gzr * ia + Gzz * ic
+    Lzz = Gzr * ib + Gzz * id_
+    ftt = 1.0 + 0.5 * Gtt
+    Ltt = Gtt / ftt
+    de = np.array([Lrr, Lzz, Ltt, (Lrz + Lzr) / S2])
+    w = 0.5 * (Lrz - Lzr)
+    # d(de) = sym(F_half^-1 dG F_half^-1) (G and F_half commute); g order (rr, rz, zr, zz, tt)
+    z = np.zeros_like(Grr)
+    dLrr = np.array([ia * ia, ia * ic, ib * ia, ib * ic, z])
+    dLrz = np.array([ia * ib, ia * id_, ib * ib, ib * id_, z])
+    dLzr = np.array([ic * ia, ic * ic, id_ * ia, id_ * ic, z])
+    dLzz = np.array([ic * ib, ic * id_, id_ * ib, id_ * id_, z])
+    dLtt = np.array([z, z, z, z, 1.0 / (ftt * ftt)])
+    E = np.array([dLrr, dLzz, dLtt, (dLrz + dLzr) / S2])
+    return de, w, E
+
+
+def rotate(s, w):
+    """Q s Q^T for the rz rotation of the Hughes-Winget spin w (the hoop part is unchanged)."""
+    # Q = (I - W/2)^-1 (I + W/2), W = [[0, w], [-w, 0]]: a rotation with cos, sin below
+    q = 1.0 + 0.25 * w * w
+    cs = (1.0 - 0.25 * w * w) / q
+    sn = w / q
+    srr, szz, stt, srz = s[0], s[1], s[2], s[3] / S2
+    # R = [[cs, sn], [-sn, cs]]: s' = R s R^T
+    rr = cs * cs * srr + 2 * cs * sn * srz + sn * sn * szz
+    zz = sn * sn * srr - 2 * cs * sn * srz + cs * cs * szz
+    rz = -cs * sn * srr + (cs * cs - sn * sn) * srz + cs * sn * szz
+    return np.array([rr, zz, stt, S2 * rz])
+
+
+def return_map(s_old, g, p, mu, c, k):
+    """One step of the material: returns s, sigma, plastic flag, D_alg (4,4,...), ds/dp (4,...),
+    E = d(de)/dg (4,5,...), the plastic strain increment (equivalent shear) and tau_y."""
+    de, w, E = strain_increment(g)
+    s_rot = rotate(s_old, w)
+    s_tr = s_rot + 2.0 * mu * np.einsum("ij,j...->i...", P_DEV, de)
+    ntr = np.sqrt(np.einsum("i...,i...->...", s_tr, s_tr))
+    tau_tr = ntr / S2
+    tau_y = np.maximum(c + k * p, 0.0)
+    plastic = tau_tr > tau_y
+    safe = np.where(ntr > 0, ntr, 1.0)
+    n = s_tr / safe
+    beta = np.where(plastic, tau_y / np.where(tau_tr > 0, tau_tr, 1.0), 1.0)
+    s = beta * s_tr
+    shape = p.shape
+    D = 2.0 * mu * (beta[None, None] * P_DEV.reshape(4, 4, *([1] * len(shape)))
+                    - (plastic * beta)[None, None] * np.einsum("i...,j...->ij...", n, n))
+    dsdp = np.where(plastic & (c + k * p > 0), S2 * k, 0.0) * n
+    dgamma = np.where(plastic, (tau_tr - tau_y) / mu, 0.0)     # plastic shear strain increment
+    sigma = s - p * M_VEC.reshape(4, *([1] * len(shape)))
+    return dict(s=s, sigma=sigma, plastic=plastic, D=D, dsdp=dsdp, E=E, dgamma=dgamma, tau_y=tau_y,
+                s_trial=s_tr)
+
+
+def piola(sigma, g):
+    """P = J sigma F^-T as a g-vector (5, ...), and dP/dsigma (5, 4, ...), dP/dg (5, 5, ...) at fixed sigma."""
+    Frr, Frz, Fzr, Fzz, Ftt = split_g(g)
+    srr, szz, stt, srz = sigma[0], sigma[1], sigma[2], sigma[3] / S2
+    det2 = Frr * Fzz - Frz * Fzr
+    # P2 = Ftt sigma2 cof(F2), cof = [[Fzz, -Fzr], [-Frz, Frr]];  P_tt = det2 sigma_tt
+    P = np.array([
+        Ftt * (srr * Fzz - srz * Frz),
+        Ftt * (-srr * Fzr + srz * Frr),
+        Ftt * (srz * Fzz - szz * Frz),
+        Ftt * (-srz * Fzr + szz * Frr),
+        det2 * stt,
+    ])
+    z = np.zeros_like(Frr)
+    # d/d sigma (Mandel: rr, zz, tt, sqrt2 rz)
+    dPds = np.array([
+        [Ftt * Fzz, z, z, -Ftt * Frz / S2],
+        [-Ftt * Fzr, z, z, Ftt * Frr / S2],
+        [z, -Ftt * Frz, z, Ftt * Fzz / S2],
+        [z, Ftt * Frr, z, -Ftt * Fzr / S2],
+        [z, z, det2, z],
+    ])
+    # d/dg at fixed sigma, g = (Grr, Grz, Gzr, Gzz, Gtt)
+    dPdg = np.array([
+        [z, -Ftt * srz, z, Ftt * srr, srr * Fzz - srz * Frz],
+        [Ftt * srz, z, -Ftt * srr, z, -srr * Fzr + srz * Frr],
+        [z, -Ftt * szz, z, Ftt * srz, srz * Fzz - szz * Frz],
+        [Ftt * szz, z, -Ftt * srz, z, -srz * Fzr + szz * Frr],
+        [Fzz * stt, -Fzr * stt, -Frz * stt, Frr * stt, z],
+    ])
+    return P, dPds, dPdg
