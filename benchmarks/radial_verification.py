@@ -44,17 +44,18 @@ def main():
         print(f"| {th:g} | {work:.6f} | {ke:.6f} | {ke / work - 1:+.2e} | {h['field_kinetic_energy'][-1] / ke:.4f} |")
 
     print("\n## 3. energy budget with friction and gravity, 200 cells, at breakdown")
-    print("| scene | gas - ambient [J] | kinetic change | gravity | friction work | closes to | "
-          "min friction work | plastic dissipation |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| scene | gas - ambient [J] | kinetic change | gravity | work against inter-ray forces | closes to | "
+          "its minimum | friction work (min / end) | plastic dissipation |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name in ("sand-404", "sand-230", "schooner", "sedan", "pre-schooner-2"):
         h = radial.solve(name, 200, history=True).history
         lhs = h["gas_work"] - h["ambient_work"]
-        rhs = h["kinetic_energy"] - h["kinetic_energy"][0] + h["gravity_energy"] + h["friction_work"]
+        rhs = h["kinetic_energy"] - h["kinetic_energy"][0] + h["gravity_energy"] + h["tangential_force_work"]
         err = np.max(np.abs(lhs - rhs)) / lhs[-1]
         print(f"| {name} | {lhs[-1]:.4g} | {h['kinetic_energy'][-1] - h['kinetic_energy'][0]:.4g} | "
-              f"{h['gravity_energy'][-1]:.4g} | {h['friction_work'][-1]:.4g} | {err:.1e} | "
-              f"{h['friction_work'].min():.3g} | {h['plastic_dissipation'][-1]:.4g} |")
+              f"{h['gravity_energy'][-1]:.4g} | {h['tangential_force_work'][-1]:.4g} | {err:.1e} | "
+              f"{h['tangential_force_work'].min():.3g} | {h['friction_work'].min():.3g} / "
+              f"{h['friction_work'][-1]:.4g} | {h['plastic_dissipation'][-1]:.4g} |")
 
     print("\n## 4. convergence of R+ in cells (finest: 6400 cells)")
     cells = [25, 50, 100, 200, 400, 800, 1600, 3200, 6400]

@@ -42,8 +42,9 @@ FLOOR = 0.5
 RUNNING, BREAKDOWN, STOPPED, TIMEOUT, STEP_LIMIT, FAILED = 0, 1, 2, 3, 4, 5
 
 # history columns
-H_T, H_RISE, H_VAPEX, H_P1, H_V1, H_KE, H_KEFIELD, H_PEG, H_WTAU, H_PLASTIC, H_DT, H_DPLAST = range(12)
-N_HIST = 12
+(H_T, H_RISE, H_VAPEX, H_P1, H_V1, H_KE, H_KEFIELD, H_PEG, H_WTAU, H_PLASTIC, H_DT, H_DPLAST,
+ H_EEL) = range(13)
+N_HIST = 13
 
 
 @njit(cache=True, error_model="numpy")
@@ -61,7 +62,7 @@ def _interp_state(s, r1a, r2a, va, ta, r1b, r2b, vb, tb, out):
 
 @njit(cache=True, error_model="numpy")
 def _history_row(hist, row, t, dt, H, p1, V1, r1, r2, v, tau, taulim, M, wm, dc, gcos, wtau,
-                 dplast, rho, half_pi_rho, has_g):
+                 dplast, rho, half_pi_rho, has_g, vol_half, mu):
     """Append one row of scalar diagnostics (only when histories were asked for)."""
     n = r1.shape[0]
     ke = 0.0
@@ -75,6 +76,10 @@ def _history_row(hist, row, t, dt, H, p1, V1, r1, r2, v, tau, taulim, M, wm, dc,
         kef += half_pi_rho * dc[i] * Q * Q * (M[i] / S) / (r1[i] * r2[i])
         if has_g:
             peg += wm[i] * gcos[i] * centre_of_mass(r1[i], r2[i])
+    eel = 0.0      # elastic energy of the shear stress, sum V_j tau0^2 / (2 mu)
+    for j in range(n - 1):
+        eel += vol_half[j] * tau[j] * tau[j]
+    eel /= 2.0 * mu
     nplast = 0
     for j in range(n - 1):
         if taulim[j] > 0.0 and abs(tau[j]) >= taulim[j] * (1.0 - 1e-12):
@@ -94,6 +99,7 @@ def _history_row(hist, row, t, dt, H, p1, V1, r1, r2, v, tau, taulim, M, wm, dc,
     hist[row, H_PLASTIC] = nplast / (n - 1)
     hist[row, H_DT] = dt
     hist[row, H_DPLAST] = dplast
+    hist[row, H_EEL] = eel
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
@@ -328,19 +334,13 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
             taus[0, j] = tj
             F[j + 1] = (r2m * r2m - r1m * r1m) * sin_half[j] * tj
             min_dt2 = min(min_dt2, r1m * r2m * dth2[j])
-    for i in range(N):
-        ai = accel_pressure(p1, p2, sum_squares(r1s[0, i], r2s[0, i]), inv_rho_M[i])   # (3.6)
-        if has_tau:
-            at = ftau[i] * (F[i + 1] - F[i])
-            atau_old[i] = at
-            ai += at
-        if has_g:
-            ai -= gcos[i]
-        acc[i] = ai
+    # a^0 by (3.6): the second kick's loop with dt = 0
+    _kick(N, 0.0, p1, p2, r1s[0], r2s[0], inv_rho_M, F, ftau, gcos, vh, acc, atau_new, atau_old,
+          has_tau, has_g)
     acc[N] = 0.0
     if want_hist:
         _history_row(hist, 0, 0.0, 0.0, H, p1, V1, r1s[0], r2s[0], vs[0], taus[0], taulim, M,
-                     wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g)
+                     wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g, vol_half, mu)
         hrow = 1
 
     dt_free = dt_first      # the step the motion limit allows
@@ -457,10 +457,10 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
             if steps % hstride == 0 or status != RUNNING:
                 if status == BREAKDOWN or status == STOPPED:
                     _history_row(hist, hrow, t, dt, H, p1, V1, final[0], final[1], final[2],
-                                 final[3], taulim, M, wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g)
+                                 final[3], taulim, M, wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g, vol_half, mu)
                 else:
                     _history_row(hist, hrow, t, dt, H, p1, V1, r1n, r2n, vn, tn, taulim, M,
-                                 wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g)
+                                 wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g, vol_half, mu)
                 hrow += 1
         r1c, r1n = r1n, r1c
         r2c, r2n = r2n, r2c

@@ -33,8 +33,9 @@ OUTCOMES = {
 HISTORY_FIELDS = {
     "time": "s", "apex_rise": "m", "apex_velocity": "m/s", "cavity_pressure": "Pa",
     "cavity_volume": "m^3", "kinetic_energy": "J", "field_kinetic_energy": "J",
-    "gravity_energy": "J", "friction_work": "J", "plastic_fraction": "1", "dt": "s",
-    "gas_energy": "J", "gas_work": "J", "ambient_work": "J", "plastic_dissipation": "J",
+    "gravity_energy": "J", "friction_work": "J", "tangential_force_work": "J",
+    "shear_elastic_energy": "J", "plastic_dissipation": "J", "plastic_fraction": "1", "dt": "s",
+    "gas_energy": "J", "gas_work": "J", "ambient_work": "J",
 }
 
 
@@ -101,7 +102,8 @@ class RadialResult:
             f"  final crater radius (slope)      {self.crater_radius_final:.4g} m",
             f"  breakdown time                   {self.breakdown_time:.4g} s",
             f"  apex velocity at breakdown       {self.apex_velocity:.4g} m/s",
-            f"  steps / wall time                {self.steps} / {self.wall_time * 1e3:.3g} ms",
+            f"  steps / wall time                {self.steps} / " + (
+                f"{self.wall_time * 1e3:.3g} ms" if self.wall_time < 1 else f"{self.wall_time:.3g} s"),
         ]
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
@@ -275,8 +277,11 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
             ("time", K.H_T), ("apex_rise", K.H_RISE), ("apex_velocity", K.H_VAPEX),
             ("cavity_pressure", K.H_P1), ("cavity_volume", K.H_V1), ("kinetic_energy", K.H_KE),
             ("field_kinetic_energy", K.H_KEFIELD), ("gravity_energy", K.H_PEG),
-            ("friction_work", K.H_WTAU), ("plastic_fraction", K.H_PLASTIC), ("dt", K.H_DT),
-            ("plastic_dissipation", K.H_DPLAST))}
+            ("tangential_force_work", K.H_WTAU), ("plastic_fraction", K.H_PLASTIC), ("dt", K.H_DT),
+            ("plastic_dissipation", K.H_DPLAST), ("shear_elastic_energy", K.H_EEL))}
+        # the work of friction: the stress power of tau0 on the shear of the medium (3.7),
+        # stored elastically or dissipated by the Coulomb limit (3.8); never negative
+        hd["friction_work"] = hd["shear_elastic_energy"] + hd["plastic_dissipation"]
         hd["gas_energy"] = hd["cavity_pressure"] * hd["cavity_volume"] / (gamma - 1.0)
         hd["gas_work"] = hd["gas_energy"][0] - hd["gas_energy"]            # adiabatic, exact
         hd["ambient_work"] = p2 * (hd["cavity_volume"] - hd["cavity_volume"][0])

@@ -87,18 +87,31 @@ def test_energy_budget_closes_with_friction_and_gravity():
         r = radial.solve(name, 200, history=True)
         h = r.history
         lhs = h["gas_work"] - h["ambient_work"]
-        rhs = (h["kinetic_energy"] - h["kinetic_energy"][0]) + h["gravity_energy"] + h["friction_work"]
+        rhs = (h["kinetic_energy"] - h["kinetic_energy"][0]) + h["gravity_energy"] + h["tangential_force_work"]
         assert np.max(np.abs(lhs - rhs)) < 1e-3 * lhs[-1], name
 
 
-def test_plastic_dissipation_never_negative_and_grows():
+def test_friction_work_never_negative():
+    """Friction work = the stress power of tau0 on the shear of the medium: elastic energy
+    sum V tau0^2 / (2 mu) plus the dissipation of the Coulomb limit; the dissipation grows."""
     for name in ("sand-404", "sand-230", "schooner", "sedan"):
         h = radial.solve(name, 200, history=True).history
         d = h["plastic_dissipation"]
         assert d[0] == 0.0 and d[-1] > 0.0, name
         assert np.all(np.diff(d) >= 0.0), name
-        # the friction work ends positive: friction takes energy from the medium overall
-        assert h["friction_work"][-1] > 0.0, name
+        assert np.all(h["shear_elastic_energy"] >= 0.0), name
+        assert np.all(h["friction_work"] >= 0.0) and h["friction_work"][-1] > 0.0, name
+        # the work the rays do against the inter-ray forces ends positive too
+        assert h["tangential_force_work"][-1] > 0.0, name
+
+
+def test_friction_work_is_the_elastic_energy_while_nothing_yields():
+    """No yielding (huge cohesion): the friction work is all stored elastic energy."""
+    s = radial.load_scene("sand-404").replace(**{"medium.cohesion": 1e9, "model.max_time": 0.004})
+    h = radial.solve(s, 100, history=True).history
+    assert np.all(h["plastic_dissipation"] == 0.0)
+    assert np.allclose(h["friction_work"], h["shear_elastic_energy"])
+    assert h["friction_work"][-1] > 0
 
 
 def test_elastic_run_dissipates_nothing():
