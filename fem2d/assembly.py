@@ -1,0 +1,144 @@
+"""Vectorised assembly for the mixed P2/P1 axisymmetric formulation.
+
+The unknowns of a step are the P2 displacement increment du (the r and z components
+interleaved as skfem numbers them), the P1 pressure p and, where the cavity holds a gas, the
+cavity pressure p1 (one scalar). Every volume form carries the weight r (2 pi dropped) and the
+hoop term du_r / r. Element matrices come from einsum over precomputed arrays of the basis
+(the "g-vectors" of the 12 displacement basis functions at the quadrature points); the sparsity
+pattern of the reduced (Dirichlet rows and columns removed) system is built once per mesh
+topology and every assembly is one bincount into it.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from skfem import Basis, ElementTriP1, ElementTriP2, ElementVector
+
+from .boundary import facet_nodes
+
+INTORDER = 4
+
+
+class Space:
+    """Bases and quadrature data of one geometry (an isoparametric MeshTri2)."""
+
+    def __init__(self, mesh, intorder=INTORDER):
+        self.mesh = mesh
+        self.ub = Basis(mesh, ElementVector(ElementTriP2()), intorder=intorder)
+        self.pb = self.ub.with_element(ElementTriP1())
+        ub = self.ub
+        self.r = ub.global_coordinates().value[0]                 # (nel, nq)
+        self.z = ub.global_coordinates().value[1]
+        self.w = ub.dx * self.r                                   # quadrature weight x r
+        nb = ub.Nbfun
+        nel, nq = self.r.shape
+        # g-vectors (Grr, Grz, Gzr, Gzz, Gtt) of each basis function: (5, nb, nel, nq)
+        B = np.zeros((5, nb, nel, nq))
+        V = np.zeros((2, nb, nel, nq))
+        for j in range(nb):
+            phi = ub.basis[j][0]
+            g, v = phi.grad, phi.value
+            B[0, j], B[1, j], B[2, j], B[3, j] = g[0, 0], g[0, 1], g[1, 0], g[1, 1]
+            B[4, j] = v[0] / self.r
+            V[:, j] = v
+        self.B = B
+        self.V = V                                                # values (2, nb, nel, nq)
+        self.psi = np.array([self.pb.basis[k][0].value for k in range(self.pb.Nbfun)])  # (3, nel, nq)
+        self.edofs = ub.element_dofs                              # (12, nel)
+        self.pdofs = self.pb.element_dofs                         # (3, nel)
+
+    # -- fields at the quadrature points --------------------------------------------------------
+    def g_of(self, du):
+        """g-vectors of a displacement increment at the quadrature points: (5, nel, nq)."""
+        return np.einsum("ajeq,je->aeq", self.B, du[self.edofs])
+
+    def vec_of(self, u):
+        return np.einsum("ajeq,je->aeq", self.V, u[self.edofs])
+
+    def p_of(self, p):
+        return np.einsum("keq,ke->eq", self.psi, p[self.pdofs])
+
+    # -- element vectors and matrices -----------------------------------------------------------
+    def mass_local(self, rho):
+        """Consistent mass (12, 12, nel) with weight rho r."""
+        return rho * np.einsum("ajeq,akeq,eq->jke", self.V, self.V, self.w, optimize=True)
+
+    def mass_matrix(self, rho):
+        Me = self.mass_local(rho)
+        ed = self.edofs
+        rows = np.broadcast_to(ed[:, None, :], Me.shape).ravel()
+        cols = np.broadcast_to(ed[None, :, :], Me.shape).ravel()
+        return sp.csr_matrix((Me.ravel(), (rows, cols)), shape=(self.ub.N, self.ub.N))
+
+    def load_vector(self, b):
+        """int b . w r dA for a body force b (2, nel, nq) -> (N,)."""
+        fe = np.einsum("ajeq,aeq,eq->je", self.V, b, self.w)
+        return np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.ub.N)
+
+    def assemble_vector(self, fe, dofs, n):
+        return np.bincount(dofs.ravel(), weights=fe.ravel(), minlength=n)
+
+    def volume(self):
+        """The medium's volume / 2 pi: int r dA."""
+        return float(self.w.sum())
+
+
+class Pattern:
+    """Sparsity pattern of the reduced system [[Kuu, Kup, kuc], [Kpu, 0, 0], [kcu, 0, kcc]]."""
+
+    def __init__(self, space, fixed_u, cavity_facets=None, loaded_facets=(), gas=False):
+        ub, pb = space.ub, space.pb
+        self.Nu, self.Np = ub.N, pb.N
+        self.gas = gas
+        self.N = self.Nu + self.Np + (1 if gas else 0)
+        free = np.ones(self.N, bool)
+        free[fixed_u] = False
+        self.free = free
+        self.red = np.full(self.N, -1, np.int64)
+        self.red[free] = np.arange(free.sum())
+        self.n_red = int(free.sum())
+        ed, pd = space.edofs, space.pdofs + self.Nu
+        blocks = [
+            (np.broadcast_to(ed[:, None, :], (12, 12, ed.shape[1])), np.broadcast_to(ed[None, :, :], (12, 12, ed.shape[1]))),
+            (np.broadcast_to(ed[:, None, :], (12, 3, ed.shape[1])), np.broadcast_to(pd[None, :, :], (12, 3, ed.shape[1]))),
+            (np.broadcast_to(pd[:, None, :], (3, 12, ed.shape[1])), np.broadcast_to(ed[None, :, :], (3, 12, ed.shape[1]))),
+        ]
+        self.sizes = []
+        self.facet_dofs = []
+        for rd, zd in loaded_facets:                 # Hessian blocks of pressure loads: (6, 6, nf)
+            d = np.concatenate([rd, zd])             # (6, nf)
+            blocks.append((np.broadcast_to(d[:, None, :], (6, 6, d.shape[1])),
+                           np.broadcast_to(d[None, :, :], (6, 6, d.shape[1]))))
+            self.facet_dofs.append(d)
+        if gas:
+            rd, zd = cavity_facets
+            d = np.concatenate([rd, zd]).ravel()
+            c = np.full_like(d, self.N - 1)
+            blocks += [(d, c), (c, d), (np.array([self.N - 1]), np.array([self.N - 1]))]
+        rows = np.concatenate([b[0].ravel() for b in blocks])
+        cols = np.concatenate([b[1].ravel() for b in blocks])
+        self.sizes = [b[0].size for b in blocks]
+        rr, cc = self.red[rows], self.red[cols]
+        keep = (rr >= 0) & (cc >= 0)
+        self.keep = keep
+        key = rr[keep] * self.n_red + cc[keep]
+        uniq, self.inv = np.unique(key, return_inverse=True)
+        r, c = np.divmod(uniq, self.n_red)
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(r, minlength=self.n_red))])
+        self.indices = c.astype(np.int32)
+        self.nnz = uniq.size
+
+    def matrix(self, parts):
+        """CSR of the reduced system from the local blocks, in the order of the pattern."""
+        data = np.concatenate([np.asarray(p, float).ravel() for p in parts])
+        vals = np.bincount(self.inv, weights=data[self.keep], minlength=self.nnz)
+        return sp.csr_matrix((vals, self.indices, self.indptr), shape=(self.n_red, self.n_red))
+
+
+def boundary_pieces(space, names):
+    """Oriented P2 facet node dofs of the named boundaries: {name: (rdofs (3, nf), zdofs (3, nf))}."""
+    out = {}
+    for name in names:
+        facets = space.mesh.boundaries[name]
+        out[name] = facet_nodes(space.ub, space.mesh, facets)
+    return out

@@ -1,0 +1,462 @@
+"""Implicit time stepping of the axisymmetric incompressible elastic-plastic medium.
+
+Updated Lagrangian: each step starts on the current (isoparametric P2) geometry x_n and solves
+for the displacement increment du, the pressure p and, with a cavity gas, its pressure p1, so
+that at the end of the step
+
+    int P(du, p) : grad_n w r dA + int rho a . w r dA + int rho g w_z r dA
+        - sum over loaded boundaries p_b dW_b/du . w = 0          (momentum, for all w)
+    int q (J(du) - 1) r dA = 0                                     (incompressibility, all q)
+    p1 = p1(0) (V1(0) / V1(du))^gamma                              (cavity gas, (3.9))
+
+with P = J sigma F^-T the first Piola stress on x_n, sigma from the material update
+(fem2d.material), W_b the volume functionals of the loaded boundaries (fem2d.boundary:
+follower loads on the end-of-step geometry) and a = a_{n+1} from Newmark's rule
+(gamma_N = 1/2 + alpha, beta_N = (1/2 + alpha)^2 / 4; alpha = 0 is the trapezoidal rule, which
+conserves energy; alpha > 0 damps high frequencies). Newton's method with the consistent
+tangent (the rotation of the stored stress left out of it) and a backtracking line search;
+the mesh moves by du at every P2 node once the step has converged. The incremental
+J - 1 = 0 tested with the constant keeps the medium's volume to the Newton tolerance.
+
+All extensive quantities (forces, volumes, energies) are per radian of azimuth: multiply by
+2 pi for the whole body.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time as _time
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from .assembly import Pattern, Space, boundary_pieces
+from .boundary import volume_functional
+from .material import M_VEC, jacobian, piola, return_map
+
+__all__ = ["Material", "Setup", "State", "StepFailed", "Simulation", "velocity_dofs"]
+
+G0 = np.array([1.0, 0.0, 0.0, 1.0, 1.0])     # dJ/dg at g = 0 (the divergence)
+
+
+class StepFailed(RuntimeError):
+    """Newton did not converge, or an element turned inside out."""
+
+
+@dataclasses.dataclass
+class Material:
+    density: float
+    shear_modulus: float
+    cohesion: float = 0.0
+    friction: float = 0.0
+
+
+@dataclasses.dataclass
+class Setup:
+    """What to solve: the material, the boundary conditions and the loads."""
+
+    material: Material
+    gravity: float = 0.0
+    roller: tuple = ("axis",)               # u_r = 0 there
+    fixed: tuple = ()                        # u = 0 there
+    pin_z: tuple | None = None               # (r, z): fix u_z at the node nearest this point
+    pressures: dict = dataclasses.field(default_factory=dict)   # boundary -> p or callable p(t)
+    gas: tuple | None = None                 # (boundary, p1(0), gamma): the cavity gas
+    dynamic: bool = True
+    damping: float = 0.0                     # Newmark alpha (0: trapezoidal rule)
+    lithostatic: tuple | None = None         # (p at the ground, z of the ground): initial pressure
+    tol: float = 1e-9                        # relative force residual
+    vol_tol: float = 1e-12                   # |int (J - 1)| / volume
+    max_iter: int = 25
+    solver: str = "auto"                     # "superlu", "pardiso" or "auto" (pardiso if installed)
+
+
+def linear_solver(kind="auto"):
+    """spsolve(A, b): pypardiso when installed (and asked for or "auto"), else SuperLU."""
+    if kind in ("auto", "pardiso"):
+        try:
+            import pypardiso
+            return pypardiso.spsolve
+        except ImportError:
+            if kind == "pardiso":
+                raise
+    return lambda A, b: spla.spsolve(A.tocsc(), b)
+
+
+def dof_positions(space):
+    """Positions of the P2 nodes as a dof vector (r at the r-dofs, z at the z-dofs)."""
+    ub = space.ub
+    X = np.zeros(ub.N)
+    m = space.mesh
+    nv = m.nvertices
+    nd, fd = ub.nodal_dofs, ub.facet_dofs
+    X[nd[0]], X[nd[1]] = m.doflocs[0, :nv], m.doflocs[1, :nv]
+    X[fd[0]], X[fd[1]] = m.doflocs[0, nv:], m.doflocs[1, nv:]
+    return X
+
+
+def moved_mesh(space, du):
+    """The MeshTri2 after moving every P2 node by du (nodes on the axis keep r = 0)."""
+    ub = space.ub
+    m = space.mesh
+    nv = m.nvertices
+    dl = m.doflocs.copy()
+    on_axis = dl[0] == 0.0
+    nd, fd = ub.nodal_dofs, ub.facet_dofs
+    dl[0, :nv] += du[nd[0]]
+    dl[1, :nv] += du[nd[1]]
+    dl[0, nv:] += du[fd[0]]
+    dl[1, nv:] += du[fd[1]]
+    dl[0, on_axis] = 0.0
+    return dataclasses.replace(m, doflocs=dl)
+
+
+def velocity_dofs(space, fn):
+    """Interpolate a velocity fn(r, z) -> (vr, vz) at the P2 nodes into a dof vector."""
+    ub = space.ub
+    d = ub.doflocs
+    v = np.zeros(ub.N)
+    rdofs = np.concatenate([ub.nodal_dofs[0], ub.facet_dofs[0]])
+    zdofs = np.concatenate([ub.nodal_dofs[1], ub.facet_dofs[1]])
+    vr, _ = fn(d[0, rdofs], d[1, rdofs])
+    _, vz = fn(d[0, zdofs], d[1, zdofs])
+    v[rdofs], v[zdofs] = vr, vz
+    return v
+
+
+@dataclasses.dataclass
+class State:
+    space: Space
+    pattern: Pattern
+    t: float
+    v: np.ndarray                 # P2 velocity
+    a: np.ndarray                 # P2 acceleration
+    p: np.ndarray                 # P1 pressure (compression positive)
+    s: np.ndarray                 # (4, nel, nq) stress deviator (Mandel)
+    gp: np.ndarray                # (nel, nq) accumulated plastic shear strain
+    yielding: np.ndarray          # (nel, nq) bool, in the last step
+    X0: np.ndarray                # P2 dof vector: each node's initial position
+    p1: float = 0.0
+    V1: float = 0.0               # cavity volume / 2 pi
+    V1_0: float = 0.0
+    work: dict = dataclasses.field(default_factory=dict)   # accumulated energies / 2 pi
+
+    @property
+    def mesh(self):
+        return self.space.mesh
+
+
+class Simulation:
+    """A mesh, a setup and the state; ``step(dt)`` advances it, ``energies()`` reports."""
+
+    def __init__(self, mesh, setup: Setup, velocity=None):
+        self.setup = setup
+        self.solve = linear_solver(setup.solver)
+        space = Space(mesh)
+        self.state = self._fresh_state(space, velocity)
+        self.steps = 0
+        self.newton_iterations = 0
+        self.time_linear = 0.0
+        self.time_assembly = 0.0
+
+    # -- set-up ------------------------------------------------------------------------------
+    def _pattern(self, space):
+        su = self.setup
+        names = list(su.pressures) + ([su.gas[0]] if su.gas else [])
+        pieces = boundary_pieces(space, names)
+        ub = space.ub
+        fixed = [ub.get_dofs(n).all("u^1") for n in su.roller] + [ub.get_dofs(n).all() for n in su.fixed]
+        if su.pin_z is not None:
+            zd = np.concatenate([ub.nodal_dofs[1], ub.facet_dofs[1]])
+            d = ub.doflocs[:, zd]
+            fixed.append(zd[[np.argmin((d[0] - su.pin_z[0]) ** 2 + (d[1] - su.pin_z[1]) ** 2)]])
+        fixed = np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, int)
+        pat = Pattern(space, fixed, cavity_facets=pieces[su.gas[0]] if su.gas else None,
+                      loaded_facets=[pieces[n] for n in names], gas=su.gas is not None)
+        pat.pieces = pieces
+        pat.names = names
+        return pat
+
+    def _fresh_state(self, space, velocity):
+        su = self.setup
+        pat = self._pattern(space)
+        ub, pb = space.ub, space.pb
+        nel, nq = space.r.shape
+        v = velocity_dofs(space, velocity) if velocity is not None else np.zeros(ub.N)
+        v[~pat.free[:ub.N]] = 0.0
+        p = np.zeros(pb.N)
+        if su.lithostatic is not None:
+            p_top, z_top = su.lithostatic
+            p = p_top + su.material.density * su.gravity * (z_top - pb.doflocs[1])
+        st = State(space=space, pattern=pat, t=0.0, v=v, a=np.zeros(ub.N), p=p,
+                   s=np.zeros((4, nel, nq)), gp=np.zeros((nel, nq)), yielding=np.zeros((nel, nq), bool),
+                   X0=dof_positions(space))
+        if su.gas:
+            name, p1_0, _ = su.gas
+            X = dof_positions(space)
+            rd, zd = pat.pieces[name]
+            V = volume_functional(X[rd], X[zd], order=1)[0]
+            st.p1, st.V1, st.V1_0 = float(p1_0), V, V
+        st.work = dict(gas=0.0, ambient=0.0, plastic=0.0)
+        st.work0 = self._potentials(st)
+        if su.dynamic:
+            self._initial_acceleration(st)
+        return st
+
+    # -- pieces of the residual --------------------------------------------------------------
+    def _gravity_vector(self, space):
+        su = self.setup
+        if su.gravity == 0.0:
+            return np.zeros(space.ub.N)
+        b = np.zeros((2,) + space.r.shape)
+        b[1] = su.material.density * su.gravity
+        return space.load_vector(b)
+
+    def _loads(self, st, du, t, p1, hessians=True):
+        """Pressure loads at the end-of-step geometry: residual part, Hessian blocks, d(V1)/du."""
+        su = self.setup
+        X = dof_positions(st.space) + du
+        R = np.zeros(st.space.ub.N)
+        hess, W, dWcav = [], {}, None
+        for name in st.pattern.names:
+            rd, zd = st.pattern.pieces[name]
+            Wv, dW, Hrr, Hrz = volume_functional(X[rd], X[zd])
+            W[name] = Wv
+            if su.gas and name == su.gas[0]:
+                pb_ = p1
+                dWcav = dW
+            else:
+                pv = su.pressures[name]
+                pb_ = float(pv(t)) if callable(pv) else float(pv)
+            np.add.at(R, rd.ravel(), -pb_ * dW[0].ravel())
+            np.add.at(R, zd.ravel(), -pb_ * dW[1].ravel())
+            if hessians:
+                nf = rd.shape[1]
+                H6 = np.zeros((6, 6, nf))
+                H6[:3, :3], H6[:3, 3:] = Hrr, Hrz
+                H6[3:, :3] = np.transpose(Hrz, (1, 0, 2))
+                hess.append(-pb_ * H6)
+        return R, hess, W, dWcav
+
+    def _initial_acceleration(self, st):
+        """M a0 + int B.sigma(p0) + f_g - f(t0) = 0 and the second time derivative of J zero:
+        the acceleration and pressure that the loads and the initial velocity imply."""
+        su = self.setup
+        sp_, pat = st.space, st.pattern
+        Nu, Np = pat.Nu, pat.Np
+        Me = sp_.mass_local(su.material.density)
+        w = sp_.w
+        P0 = piola(st.s, np.zeros((5,) + sp_.r.shape))[0]    # the deviator; the pressure is unknown
+        f0 = np.bincount(sp_.edofs.ravel(), weights=np.einsum("ajeq,aeq,eq->je", sp_.B, P0, w).ravel(),
+                         minlength=Nu) + self._gravity_vector(sp_)
+        Rl, _, W, dWcav = self._loads(st, np.zeros(Nu), st.t, st.p1, hessians=False)
+        rhs_u = -(f0 + Rl)
+        # d2J/dt2 = div a + (div v)^2 - tr((grad v)^2) = 0
+        gv = sp_.g_of(st.v)
+        quad = (gv[0] + gv[3] + gv[4]) ** 2 - (gv[0] ** 2 + 2 * gv[1] * gv[2] + gv[3] ** 2 + gv[4] ** 2)
+        rhs_p = -np.bincount(sp_.pdofs.ravel(), weights=np.einsum("keq,eq,eq->ke", sp_.psi, quad, w).ravel(),
+                             minlength=Np)
+        Kup = -np.einsum("ajeq,a,keq,eq->jke", sp_.B, G0, sp_.psi, w, optimize=True)
+        Kpu = np.einsum("keq,a,ajeq,eq->kje", sp_.psi, G0, sp_.B, w, optimize=True)
+        parts = [Me, Kup, Kpu] + [np.zeros((6, 6, pat.pieces[n][0].shape[1])) for n in pat.names]
+        rhs = np.concatenate([rhs_u, rhs_p])
+        if su.gas:
+            kuc = -np.concatenate([dWcav[0], dWcav[1]]).ravel()
+            parts += [kuc * 0.0, np.zeros_like(kuc), [1.0]]
+            rhs = np.concatenate([rhs, [0.0]])
+        K = pat.matrix(parts)
+        x = np.zeros(pat.N)
+        x[pat.free] = self.solve(K, rhs[pat.free])
+        st.a = x[:Nu]
+        st.p = x[Nu:Nu + Np]
+
+    def _potentials(self, st):
+        """Gravity potential and kinetic and elastic energy of a state (per radian)."""
+        su = self.setup
+        sp_ = st.space
+        rho = su.material.density
+        Epot = rho * su.gravity * float(np.sum(sp_.z * sp_.w))
+        vq = sp_.vec_of(st.v)
+        Ekin = 0.5 * rho * float(np.sum((vq ** 2).sum(0) * sp_.w))
+        Eel = float(np.sum(np.einsum("ieq,ieq->eq", st.s, st.s) * sp_.w)) / (4.0 * su.material.shear_modulus)
+        return dict(gravity=Epot, kinetic=Ekin, elastic=Eel)
+
+    # -- one step ------------------------------------------------------------------------------
+    def step(self, dt):
+        """Advance by dt (a load step when the setup is static). Raises StepFailed, leaving the
+        state as it was."""
+        su = self.setup
+        st = self.state
+        mat = su.material
+        sp_, pat = st.space, st.pattern
+        Nu, Np = pat.Nu, pat.Np
+        w = sp_.w
+        t_new = st.t + dt
+        t0 = _time.perf_counter()
+        fgrav = self._gravity_vector(sp_)
+        if su.dynamic:
+            bN = (0.5 + su.damping) ** 2 / 4.0
+            gN = 0.5 + su.damping
+            cm = 1.0 / (bN * dt * dt)
+            Me = sp_.mass_local(mat.density)
+            du0 = dt * st.v + 0.5 * dt * dt * st.a              # predictor: a_{n+1} = a_n
+        else:
+            du0 = np.zeros(Nu)
+        du0[~pat.free[:Nu]] = 0.0
+        x = np.concatenate([du0, st.p, [st.p1] if su.gas else []])
+        free = pat.free
+        hist = []
+        hist_lam = []
+        lin_time = 0.0
+
+        def evaluate(x, tangent=True):
+            return self._evaluate(st, x, dt, tangent)
+
+        def converged(res):
+            return res[0] < su.tol and res[1] < su.vol_tol and res[2] < 1e3 * su.vol_tol and res[3] < 1e-12
+
+        def merit(res):
+            return (res[0] / su.tol) ** 2 + (res[2] / (1e3 * su.vol_tol)) ** 2 + (res[3] / 1e-12) ** 2
+
+        ev = evaluate(x)
+        for it in range(su.max_iter):
+            hist.append(ev["res"])
+            if it > 0 and converged(ev["res"]):
+                break
+            tl = _time.perf_counter()
+            dx = np.zeros_like(x)
+            dx[free] = self.solve(ev["K"], -ev["R"][free])
+            lin_time += _time.perf_counter() - tl
+            if not np.all(np.isfinite(dx)):
+                raise StepFailed(f"t = {st.t:.6g} s: the linear solve gave non-finite values")
+            lam, f0 = 1.0, merit(ev["res"])
+            while True:
+                trial = x + lam * dx
+                ev_t = evaluate(trial)
+                if merit(ev_t["res"]) < f0 or lam < 1.0 / 16:
+                    break
+                lam *= 0.5
+            x, ev = trial, ev_t
+            hist_lam.append(lam)
+        else:
+            hist.append(ev["res"])
+            if not converged(ev["res"]):
+                raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: Newton did not converge in "
+                                 f"{su.max_iter} iterations (force residual {ev['res'][0]:.2e}, "
+                                 f"volume {ev['res'][1]:.2e})")
+        # -- accept the step ------------------------------------------------------------------
+        du, p = x[:Nu], x[Nu:Nu + Np]
+        m = ev["m"]
+        new_mesh = moved_mesh(sp_, du)
+        new_space = Space(new_mesh)
+        # skfem integrates with |det|: an element turned inside out shows only as a sign change
+        orient = np.sign(sp_.ub.mapping.detDF(sp_.ub.X).mean(axis=1))[:, None]
+        detmin = float(np.min(new_space.ub.mapping.detDF(new_space.ub.X) * orient))
+        if not detmin > 0.0:
+            raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: an element turned inside out")
+        if su.dynamic:
+            a_new = cm * (du - dt * st.v) - (1.0 / (2 * bN) - 1.0) * st.a
+            v_new = st.v + dt * ((1.0 - gN) * st.a + gN * a_new)
+        else:
+            a_new, v_new = st.a, du / dt
+        # plastic dissipation of the step: s : (s_trial - s) / (2 mu) over the step's volume
+        diss = float(np.sum(np.einsum("ieq,ieq->eq", m["s"], m["s_trial"] - m["s"]) * w)) / (2 * mat.shear_modulus)
+        work = dict(st.work)
+        work["plastic"] += diss
+        new = State(space=new_space, pattern=self._repattern(new_space, pat), t=t_new, v=v_new, a=a_new, p=p,
+                    s=m["s"], gp=st.gp + m["dgamma"], yielding=m["plastic"], X0=st.X0, work=work)
+        new.work0 = st.work0
+        if su.gas:
+            name, p10, gam = su.gas
+            new.p1, new.V1, new.V1_0 = float(x[-1]), ev["W"][name], st.V1_0
+            work["gas"] = p10 * st.V1_0 / (gam - 1) - new.p1 * new.V1 / (gam - 1)
+        for name in pat.names:
+            if not (su.gas and name == su.gas[0]):
+                pv = su.pressures[name]
+                # the ambient pressure's work, trapezoidal in time (exact when p is constant)
+                pa = 0.5 * ((pv(st.t) if callable(pv) else pv) + (pv(t_new) if callable(pv) else pv))
+                X = dof_positions(sp_)
+                rd, zd = pat.pieces[name]
+                W0 = volume_functional(X[rd], X[zd], order=1)[0]
+                work["ambient"] += pa * (ev["W"][name] - W0)
+        self.state = new
+        self.steps += 1
+        self.newton_iterations += len(hist) - 1
+        self.time_linear += lin_time
+        self.time_assembly += _time.perf_counter() - t0 - lin_time
+        return dict(iterations=len(hist) - 1, residuals=hist, min_det=detmin, steps=hist_lam)
+
+    def _evaluate(self, st, x, dt, tangent=True):
+        """Residual (and tangent) of a step from state st at the unknowns x = [du, p, (p1)]."""
+        su = self.setup
+        mat = su.material
+        sp_, pat = st.space, st.pattern
+        Nu, Np = pat.Nu, pat.Np
+        w = sp_.w
+        free = pat.free
+        t_new = st.t + dt
+        fgrav = self._gravity_vector(sp_)
+        if su.dynamic:
+            bN = (0.5 + su.damping) ** 2 / 4.0
+            cm = 1.0 / (bN * dt * dt)
+            Me = sp_.mass_local(mat.density)
+        du, p = x[:Nu], x[Nu:Nu + Np]
+        p1 = x[-1] if su.gas else 0.0
+        g = sp_.g_of(du)
+        pq = sp_.p_of(p)
+        m = return_map(st.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction)
+        P, dPds, dPdg = piola(m["sigma"], g)
+        J, dJ = jacobian(g)
+        Re = np.einsum("ajeq,aeq,eq->je", sp_.B, P, w, optimize=True)
+        if su.dynamic:
+            a_new = cm * (du - dt * st.v) - (1.0 / (2 * bN) - 1.0) * st.a
+            Re = Re + np.einsum("jke,ke->je", Me, a_new[sp_.edofs])
+        R_u = np.bincount(sp_.edofs.ravel(), weights=Re.ravel(), minlength=Nu) + fgrav
+        Rl, hess, W, dWcav = self._loads(st, du, t_new, p1, hessians=tangent)
+        R_u = R_u + Rl
+        R_p = np.bincount(sp_.pdofs.ravel(), weights=np.einsum("keq,eq->ke", sp_.psi, (J - 1.0) * w).ravel(),
+                          minlength=Np)
+        R = [R_u, R_p]
+        if su.gas:
+            name, p10, gam = su.gas
+            V = W[name]
+            R.append([(p1 - p10 * (st.V1_0 / V) ** gam) / p10])
+        R = np.concatenate(R)
+        # force scale: loads, gravity and the internal (and inertial) forces they balance
+        fu = free[:Nu]
+        fref = (np.linalg.norm(Rl[fu]) + np.linalg.norm(fgrav[fu])
+                + np.linalg.norm(np.bincount(sp_.edofs.ravel(), weights=np.abs(Re).ravel(), minlength=Nu)[fu])
+                + 1e-300)
+        res = (np.linalg.norm(R_u[free[:Nu]]) / fref, abs(R_p.sum()) / sp_.volume(),
+               np.abs(R_p).sum() / sp_.volume(), abs(R[-1]) if su.gas else 0.0)
+        ev = dict(m=m, J=J, W=W, R=R, res=res)
+        if not tangent:
+            return ev
+        dPdp = np.einsum("abeq,beq->aeq", dPds, m["dsdp"] - M_VEC[:, None, None])
+        A = np.einsum("abeq,bceq,cdeq->adeq", dPds, m["D"], m["E"], optimize=True) + dPdg
+        Kuu = np.einsum("ajeq,abeq,bkeq,eq->jke", sp_.B, A, sp_.B, w, optimize=True)
+        if su.dynamic:
+            Kuu = Kuu + cm * Me
+        Kup = np.einsum("ajeq,aeq,keq,eq->jke", sp_.B, dPdp, sp_.psi, w, optimize=True)
+        Kpu = np.einsum("keq,aeq,ajeq,eq->kje", sp_.psi, dJ, sp_.B, w, optimize=True)
+        parts = [Kuu, Kup, Kpu] + hess
+        if su.gas:
+            name, p10, gam = su.gas
+            V = W[name]
+            dWf = np.concatenate([dWcav[0], dWcav[1]]).ravel()
+            parts += [-dWf, (gam * (st.V1_0 / V) ** gam / V) * dWf, [1.0 / p10]]
+        ev["K"] = pat.matrix(parts)
+        return ev
+
+
+    def _repattern(self, space, pat):
+        """The pattern of the moved mesh: the topology is the same, so it is reused."""
+        return pat
+
+    def energies(self):
+        """Energy budget per radian: inputs (gas work + ambient work) against stored and lost."""
+        st = self.state
+        now = self._potentials(st)
+        w0 = st.work0
+        return dict(gas_work=st.work.get("gas", 0.0), ambient_work=st.work.get("ambient", 0.0),
+                    kinetic=now["kinetic"] - w0["kinetic"], elastic=now["elastic"] - w0["elastic"],
+                    gravity=now["gravity"] - w0["gravity"], plastic=st.work.get("plastic", 0.0))
