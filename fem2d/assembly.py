@@ -27,8 +27,9 @@ class Space:
         self.ub = Basis(mesh, ElementVector(ElementTriP2()), intorder=intorder)
         self.pb = self.ub.with_element(ElementTriP1())
         ub = self.ub
-        self.r = ub.global_coordinates().value[0]                 # (nel, nq)
-        self.z = ub.global_coordinates().value[1]
+        xq = np.asarray(ub.global_coordinates())
+        self.r = xq[0]                                            # (nel, nq)
+        self.z = xq[1]
         self.w = ub.dx * self.r                                   # quadrature weight x r
         nb = ub.Nbfun
         nel, nq = self.r.shape
@@ -37,13 +38,13 @@ class Space:
         V = np.zeros((2, nb, nel, nq))
         for j in range(nb):
             phi = ub.basis[j][0]
-            g, v = phi.grad, phi.value
+            g, v = phi.grad, np.asarray(phi)
             B[0, j], B[1, j], B[2, j], B[3, j] = g[0, 0], g[0, 1], g[1, 0], g[1, 1]
             B[4, j] = v[0] / self.r
             V[:, j] = v
         self.B = B
         self.V = V                                                # values (2, nb, nel, nq)
-        self.psi = np.array([self.pb.basis[k][0].value for k in range(self.pb.Nbfun)])  # (3, nel, nq)
+        self.psi = np.array([np.asarray(self.pb.basis[k][0]) for k in range(self.pb.Nbfun)])  # (3, nel, nq)
         self.edofs = ub.element_dofs                              # (12, nel)
         self.pdofs = self.pb.element_dofs                         # (3, nel)
 

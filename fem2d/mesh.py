@@ -740,3 +740,59 @@ def ray_mesh_from_curves(centre, theta, inner, outer, n_r: int, *, i_corner: int
     return _build(c, inner_c, outer_c, float(th[i_corner]), n_up, n_dn, n_r,
                   max_growth=max_growth, first_layer_factor=first_layer_factor, method=method,
                   oversample=oversample, check=check, a_ref=a_ref, rays=rays)
+
+
+# ------------------------------------------------------------------ meshes of the benchmarks
+
+
+def annulus_mesh(a: float, b: float, n_r: int, n_theta: int) -> skfem.MeshTri2:
+    """The half annulus a <= |x| <= b, r >= 0 (a spherical shell in axisymmetry): rays at equal
+    angles, log-spaced circles, quads split along alternating diagonals, curved (P2) boundary
+    edges. Boundaries 'axis', 'cavity' (|x| = a) and 'far' (|x| = b)."""
+    if not (0 < a < b):
+        raise ValueError(f"annulus_mesh needs 0 < a < b, got a = {a!r}, b = {b!r}")
+    R = a * (b / a) ** np.linspace(0.0, 1.0, n_r + 1)
+    th = np.linspace(0.0, math.pi, n_theta + 1)
+    TT, RR = np.meshgrid(th, R, indexing="ij")
+    P = np.array([RR * np.sin(TT), RR * np.cos(TT)]).reshape(2, -1)
+    P[0, np.isclose(TT.ravel(), 0.0) | np.isclose(TT.ravel(), math.pi)] = 0.0
+    idx = np.arange(P.shape[1]).reshape(n_theta + 1, n_r + 1)
+    tris = []
+    for i in range(n_theta):
+        for j in range(n_r):
+            v00, v01, v10, v11 = idx[i, j], idx[i, j + 1], idx[i + 1, j], idx[i + 1, j + 1]
+            if (i + j) % 2 == 0:
+                tris += [(v00, v01, v11), (v00, v11, v10)]
+            else:
+                tris += [(v00, v01, v10), (v01, v11, v10)]
+    t = np.ascontiguousarray(np.array(tris).T)
+    sa = signed_areas(P, t)
+    t[1:, sa < 0] = t[2:0:-1, sa < 0]
+    m = skfem.MeshTri(P, t, sort_t=False)
+    bnd = {
+        "axis": boundary_facets_by_vertices(m, lambda x: x[0] == 0.0),
+        "cavity": boundary_facets_by_vertices(m, lambda x: np.hypot(x[0], x[1]) < a * (1 + 1e-9)),
+        "far": boundary_facets_by_vertices(m, lambda x: np.hypot(x[0], x[1]) > b * (1 - 1e-9)),
+    }
+    m2 = skfem.MeshTri2.from_mesh(m)
+    dl = m2.doflocs.copy()
+    nv = P.shape[1]
+    for name, rad in (("cavity", a), ("far", b)):
+        mid = dl[:, nv + bnd[name]]
+        dl[:, nv + bnd[name]] = mid * (rad / np.hypot(mid[0], mid[1]))
+    dl[0, dl[0] <= 0.0] = 0.0
+    return skfem.MeshTri2(dl, np.ascontiguousarray(m2.t), _boundaries=bnd, sort_t=False)
+
+
+def block_mesh(width: float, depth: float, n_x: int, n_z: int) -> skfem.MeshTri2:
+    """The rectangle 0 <= r <= width, -depth <= z <= 0 (a cylinder of the medium). Boundaries
+    'axis' (r = 0), 'surface' (z = 0), 'far' (the side r = width and the bottom z = -depth)."""
+    m = skfem.MeshTri.init_tensor(np.linspace(0.0, width, n_x + 1), np.linspace(-depth, 0.0, n_z + 1))
+    bnd = {
+        "axis": boundary_facets_by_vertices(m, lambda x: x[0] == 0.0),
+        "surface": boundary_facets_by_vertices(m, lambda x: x[1] == 0.0),
+        "far": boundary_facets_by_vertices(m, lambda x: (x[0] == width) | (x[1] == -depth)),
+    }
+    m2 = skfem.MeshTri2.from_mesh(m)
+    return skfem.MeshTri2(np.ascontiguousarray(m2.doflocs), np.ascontiguousarray(m2.t), _boundaries=bnd,
+                          sort_t=False)

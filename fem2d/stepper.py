@@ -64,22 +64,48 @@ class Setup:
     dynamic: bool = True
     damping: float = 0.0                     # Newmark alpha (0: trapezoidal rule)
     lithostatic: tuple | None = None         # (p at the ground, z of the ground): initial pressure
-    tol: float = 1e-9                        # relative force residual
+    tol: float = 1e-8                        # relative force residual
     vol_tol: float = 1e-12                   # |int (J - 1)| / volume
     max_iter: int = 25
+    reuse_factor: bool = True                # modified Newton: keep the factorised tangent
+    reuse_rate: float = 0.25                 # ... while the residual falls by this factor an iteration
     solver: str = "auto"                     # "superlu", "pardiso" or "auto" (pardiso if installed)
 
 
-def linear_solver(kind="auto"):
-    """spsolve(A, b): pypardiso when installed (and asked for or "auto"), else SuperLU."""
-    if kind in ("auto", "pardiso"):
-        try:
-            import pypardiso
-            return pypardiso.spsolve
-        except ImportError:
-            if kind == "pardiso":
-                raise
-    return lambda A, b: spla.spsolve(A.tocsc(), b)
+class LinearSolver:
+    """A sparse direct solver that keeps its factorisation: pypardiso when installed (and asked
+    for, or "auto"), else SuperLU (scipy)."""
+
+    def __init__(self, kind="auto"):
+        self.kind = kind
+        self.lu = None
+        self._pardiso = None
+        if kind in ("auto", "pardiso"):
+            try:
+                import pypardiso
+                self._pardiso = pypardiso.PyPardisoSolver()
+                self._pardiso.set_matrix_type(11)          # real, non-symmetric
+            except ImportError:
+                if kind == "pardiso":
+                    raise
+        self.name = "pardiso" if self._pardiso is not None else "superlu"
+
+    def factor(self, A):
+        if self._pardiso is not None:
+            A = A.tocsr()
+            self._pardiso.factorize(A)
+            self.lu = A
+        else:
+            self.lu = spla.splu(A.tocsc(), permc_spec="COLAMD")
+
+    def solve(self, b):
+        if self._pardiso is not None:
+            return self._pardiso.solve(self.lu, b)
+        return self.lu.solve(b)
+
+    def __call__(self, A, b):
+        self.factor(A)
+        return self.solve(b)
 
 
 def dof_positions(space):
@@ -135,6 +161,7 @@ class State:
     gp: np.ndarray                # (nel, nq) accumulated plastic shear strain
     yielding: np.ndarray          # (nel, nq) bool, in the last step
     X0: np.ndarray                # P2 dof vector: each node's initial position
+    rdev: np.ndarray | None = None  # force of the deviator, gravity and loads at the state
     p1: float = 0.0
     V1: float = 0.0               # cavity volume / 2 pi
     V1_0: float = 0.0
@@ -150,7 +177,9 @@ class Simulation:
 
     def __init__(self, mesh, setup: Setup, velocity=None):
         self.setup = setup
-        self.solve = linear_solver(setup.solver)
+        self.linear = LinearSolver(setup.solver)
+        self._last_dt = None
+        self.factorisations = 0
         space = Space(mesh)
         self.state = self._fresh_state(space, velocity)
         self.steps = 0
@@ -198,9 +227,19 @@ class Simulation:
             st.p1, st.V1, st.V1_0 = float(p1_0), V, V
         st.work = dict(gas=0.0, ambient=0.0, plastic=0.0)
         st.work0 = self._potentials(st)
-        if su.dynamic:
-            self._initial_acceleration(st)
+        st.rdev = self._evaluate(st, np.concatenate([np.zeros(ub.N), p, [st.p1] if su.gas else []]), 1.0,
+                                 tangent=False)["r_new"] if not su.dynamic else self._rest_force(st)
         return st
+
+    def _rest_force(self, st):
+        """r at the state itself (du = 0): deviator, gravity and loads at time st.t."""
+        su = self.setup
+        sp_ = st.space
+        P0 = piola(st.s, np.zeros((5,) + sp_.r.shape))[0]
+        f = np.bincount(sp_.edofs.ravel(), weights=np.einsum("ajeq,aeq,eq->je", sp_.B, P0, sp_.w).ravel(),
+                        minlength=sp_.ub.N)
+        Rl = self._loads(st, np.zeros(sp_.ub.N), st.t, st.p1, hessians=False)[0]
+        return f + self._gravity_vector(sp_) + Rl
 
     # -- pieces of the residual --------------------------------------------------------------
     def _gravity_vector(self, space):
@@ -237,38 +276,6 @@ class Simulation:
                 hess.append(-pb_ * H6)
         return R, hess, W, dWcav
 
-    def _initial_acceleration(self, st):
-        """M a0 + int B.sigma(p0) + f_g - f(t0) = 0 and the second time derivative of J zero:
-        the acceleration and pressure that the loads and the initial velocity imply."""
-        su = self.setup
-        sp_, pat = st.space, st.pattern
-        Nu, Np = pat.Nu, pat.Np
-        Me = sp_.mass_local(su.material.density)
-        w = sp_.w
-        P0 = piola(st.s, np.zeros((5,) + sp_.r.shape))[0]    # the deviator; the pressure is unknown
-        f0 = np.bincount(sp_.edofs.ravel(), weights=np.einsum("ajeq,aeq,eq->je", sp_.B, P0, w).ravel(),
-                         minlength=Nu) + self._gravity_vector(sp_)
-        Rl, _, W, dWcav = self._loads(st, np.zeros(Nu), st.t, st.p1, hessians=False)
-        rhs_u = -(f0 + Rl)
-        # d2J/dt2 = div a + (div v)^2 - tr((grad v)^2) = 0
-        gv = sp_.g_of(st.v)
-        quad = (gv[0] + gv[3] + gv[4]) ** 2 - (gv[0] ** 2 + 2 * gv[1] * gv[2] + gv[3] ** 2 + gv[4] ** 2)
-        rhs_p = -np.bincount(sp_.pdofs.ravel(), weights=np.einsum("keq,eq,eq->ke", sp_.psi, quad, w).ravel(),
-                             minlength=Np)
-        Kup = -np.einsum("ajeq,a,keq,eq->jke", sp_.B, G0, sp_.psi, w, optimize=True)
-        Kpu = np.einsum("keq,a,ajeq,eq->kje", sp_.psi, G0, sp_.B, w, optimize=True)
-        parts = [Me, Kup, Kpu] + [np.zeros((6, 6, pat.pieces[n][0].shape[1])) for n in pat.names]
-        rhs = np.concatenate([rhs_u, rhs_p])
-        if su.gas:
-            kuc = -np.concatenate([dWcav[0], dWcav[1]]).ravel()
-            parts += [kuc * 0.0, np.zeros_like(kuc), [1.0]]
-            rhs = np.concatenate([rhs, [0.0]])
-        K = pat.matrix(parts)
-        x = np.zeros(pat.N)
-        x[pat.free] = self.solve(K, rhs[pat.free])
-        st.a = x[:Nu]
-        st.p = x[Nu:Nu + Np]
-
     def _potentials(self, st):
         """Gravity potential and kinetic and elastic energy of a state (per radian)."""
         su = self.setup
@@ -292,13 +299,8 @@ class Simulation:
         w = sp_.w
         t_new = st.t + dt
         t0 = _time.perf_counter()
-        fgrav = self._gravity_vector(sp_)
         if su.dynamic:
-            bN = (0.5 + su.damping) ** 2 / 4.0
-            gN = 0.5 + su.damping
-            cm = 1.0 / (bN * dt * dt)
-            Me = sp_.mass_local(mat.density)
-            du0 = dt * st.v + 0.5 * dt * dt * st.a              # predictor: a_{n+1} = a_n
+            du0 = dt * st.v + 0.5 * dt * dt * st.a              # predictor
         else:
             du0 = np.zeros(Nu)
         du0[~pat.free[:Nu]] = 0.0
@@ -307,42 +309,62 @@ class Simulation:
         hist = []
         hist_lam = []
         lin_time = 0.0
-
-        def evaluate(x, tangent=True):
-            return self._evaluate(st, x, dt, tangent)
+        if dt != self._last_dt:
+            self.linear.lu = None        # the tangent carries 1 / dt^2: a new step size needs a new one
+        self._last_dt = dt
 
         def converged(res):
             return res[0] < su.tol and res[1] < su.vol_tol and res[2] < 1e3 * su.vol_tol and res[3] < 1e-12
 
-        def merit(res):
-            return (res[0] / su.tol) ** 2 + (res[2] / (1e3 * su.vol_tol)) ** 2 + (res[3] / 1e-12) ** 2
+        def size(res):
+            return np.sqrt((res[0] / su.tol) ** 2 + (res[2] / (1e3 * su.vol_tol)) ** 2 + (res[3] / 1e-12) ** 2)
 
-        ev = evaluate(x)
+        # Newton with a kept factorisation: the tangent is factorised again only when the
+        # residual falls by less than a factor `reuse_rate` in an iteration (or grows)
+        lin = self.linear
+        fresh = lin.lu is None or not su.reuse_factor
+        ev = self._evaluate(st, x, dt, tangent=fresh)
+        nfact = 0
         for it in range(su.max_iter):
             hist.append(ev["res"])
             if it > 0 and converged(ev["res"]):
                 break
             tl = _time.perf_counter()
+            if fresh:
+                if "K" not in ev:
+                    ev = self._evaluate(st, x, dt, tangent=True)
+                lin.factor(ev["K"])
+                nfact += 1
             dx = np.zeros_like(x)
-            dx[free] = self.solve(ev["K"], -ev["R"][free])
+            dx[free] = lin.solve(-ev["R"][free])
             lin_time += _time.perf_counter() - tl
             if not np.all(np.isfinite(dx)):
                 raise StepFailed(f"t = {st.t:.6g} s: the linear solve gave non-finite values")
-            lam, f0 = 1.0, merit(ev["res"])
-            while True:
+            trial = x + dx
+            ev_t = self._evaluate(st, trial, dt, tangent=False)
+            rate = size(ev_t["res"]) / max(size(ev["res"]), 1e-300)
+            if rate > 1.0 and not fresh:
+                fresh = True            # the kept tangent is too old: refactorise, same x
+                continue
+            if rate > 1.0:              # a fresh Newton step that does not help: backtrack
+                lam = 0.5
+                while lam > 1.0 / 16:
+                    ev_t = self._evaluate(st, x + lam * dx, dt, tangent=False)
+                    if size(ev_t["res"]) < size(ev["res"]):
+                        break
+                    lam *= 0.5
                 trial = x + lam * dx
-                ev_t = evaluate(trial)
-                if merit(ev_t["res"]) < f0 or lam < 1.0 / 16:
-                    break
-                lam *= 0.5
+                hist_lam.append(lam)
             x, ev = trial, ev_t
-            hist_lam.append(lam)
+            fresh = rate > su.reuse_rate or not su.reuse_factor
         else:
             hist.append(ev["res"])
             if not converged(ev["res"]):
+                lin.lu = None
                 raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: Newton did not converge in "
                                  f"{su.max_iter} iterations (force residual {ev['res'][0]:.2e}, "
                                  f"volume {ev['res'][1]:.2e})")
+        self.factorisations += nfact
         # -- accept the step ------------------------------------------------------------------
         du, p = x[:Nu], x[Nu:Nu + Np]
         m = ev["m"]
@@ -354,8 +376,9 @@ class Simulation:
         if not detmin > 0.0:
             raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: an element turned inside out")
         if su.dynamic:
-            a_new = cm * (du - dt * st.v) - (1.0 / (2 * bN) - 1.0) * st.a
-            v_new = st.v + dt * ((1.0 - gN) * st.a + gN * a_new)
+            th = 0.5 + su.damping
+            v_new = (du / dt - (1.0 - th) * st.v) / th
+            a_new = (v_new - st.v) / dt
         else:
             a_new, v_new = st.a, du / dt
         # plastic dissipation of the step: s : (s_trial - s) / (2 mu) over the step's volume
@@ -363,7 +386,8 @@ class Simulation:
         work = dict(st.work)
         work["plastic"] += diss
         new = State(space=new_space, pattern=self._repattern(new_space, pat), t=t_new, v=v_new, a=a_new, p=p,
-                    s=m["s"], gp=st.gp + m["dgamma"], yielding=m["plastic"], X0=st.X0, work=work)
+                    s=m["s"], gp=st.gp + m["dgamma"], yielding=m["plastic"], X0=st.X0, work=work,
+                    rdev=ev["r_new"])
         new.work0 = st.work0
         if su.gas:
             name, p10, gam = su.gas
@@ -386,7 +410,15 @@ class Simulation:
         return dict(iterations=len(hist) - 1, residuals=hist, min_det=detmin, steps=hist_lam)
 
     def _evaluate(self, st, x, dt, tangent=True):
-        """Residual (and tangent) of a step from state st at the unknowns x = [du, p, (p1)]."""
+        """Residual (and tangent) of a step from state st at the unknowns x = [du, p, (p1)].
+
+        Static:  r(du) + f_p(du, p) = 0.
+        Dynamic (theta-scheme, theta = 1/2 + damping; 1/2 is the trapezoidal rule):
+            M (du - dt v_n) / (theta dt^2) + theta r(du) + (1 - theta) r_n + f_p(du, p) = 0,
+            v_{n+1} = (du / dt - (1 - theta) v_n) / theta,
+        where r = internal force of the stress deviator + gravity - pressure loads, and f_p the
+        force of the pressure, the incompressibility's multiplier, applied once in the step
+        (carrying it in r_n too makes the constrained system unstable)."""
         su = self.setup
         mat = su.material
         sp_, pat = st.space, st.pattern
@@ -395,24 +427,26 @@ class Simulation:
         free = pat.free
         t_new = st.t + dt
         fgrav = self._gravity_vector(sp_)
-        if su.dynamic:
-            bN = (0.5 + su.damping) ** 2 / 4.0
-            cm = 1.0 / (bN * dt * dt)
-            Me = sp_.mass_local(mat.density)
+        th = 0.5 + su.damping if su.dynamic else 1.0
         du, p = x[:Nu], x[Nu:Nu + Np]
         p1 = x[-1] if su.gas else 0.0
         g = sp_.g_of(du)
         pq = sp_.p_of(p)
         m = return_map(st.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction)
-        P, dPds, dPdg = piola(m["sigma"], g)
+        Ps, dPds, dPdg_s = piola(m["s"], g)
+        Pp, _, dPdg_p = piola(-pq * M_VEC[:, None, None], g)
         J, dJ = jacobian(g)
-        Re = np.einsum("ajeq,aeq,eq->je", sp_.B, P, w, optimize=True)
-        if su.dynamic:
-            a_new = cm * (du - dt * st.v) - (1.0 / (2 * bN) - 1.0) * st.a
-            Re = Re + np.einsum("jke,ke->je", Me, a_new[sp_.edofs])
-        R_u = np.bincount(sp_.edofs.ravel(), weights=Re.ravel(), minlength=Nu) + fgrav
+        ed = sp_.edofs
+        Re_s = np.einsum("ajeq,aeq,eq->je", sp_.B, Ps, w, optimize=True)
+        Re_p = np.einsum("ajeq,aeq,eq->je", sp_.B, Pp, w, optimize=True)
         Rl, hess, W, dWcav = self._loads(st, du, t_new, p1, hessians=tangent)
-        R_u = R_u + Rl
+        r_new = np.bincount(ed.ravel(), weights=Re_s.ravel(), minlength=Nu) + fgrav + Rl
+        R_u = th * r_new + np.bincount(ed.ravel(), weights=Re_p.ravel(), minlength=Nu)
+        if su.dynamic:
+            Me = sp_.mass_local(mat.density)
+            cm = 1.0 / (th * dt * dt)
+            inert = np.einsum("jke,ke->je", Me, (du - dt * st.v)[ed])
+            R_u = R_u + cm * np.bincount(ed.ravel(), weights=inert.ravel(), minlength=Nu) + (1 - th) * st.rdev
         R_p = np.bincount(sp_.pdofs.ravel(), weights=np.einsum("keq,eq->ke", sp_.psi, (J - 1.0) * w).ravel(),
                           minlength=Np)
         R = [R_u, R_p]
@@ -424,29 +458,32 @@ class Simulation:
         # force scale: loads, gravity and the internal (and inertial) forces they balance
         fu = free[:Nu]
         fref = (np.linalg.norm(Rl[fu]) + np.linalg.norm(fgrav[fu])
-                + np.linalg.norm(np.bincount(sp_.edofs.ravel(), weights=np.abs(Re).ravel(), minlength=Nu)[fu])
-                + 1e-300)
-        res = (np.linalg.norm(R_u[free[:Nu]]) / fref, abs(R_p.sum()) / sp_.volume(),
+                + np.linalg.norm(np.bincount(ed.ravel(), weights=(np.abs(Re_s) + np.abs(Re_p)).ravel(),
+                                             minlength=Nu)[fu])
+                + (np.linalg.norm(cm * np.bincount(ed.ravel(), weights=np.abs(inert).ravel(), minlength=Nu)[fu])
+                   if su.dynamic else 0.0) + 1e-300)
+        res = (np.linalg.norm(R_u[fu]) / fref, abs(R_p.sum()) / sp_.volume(),
                np.abs(R_p).sum() / sp_.volume(), abs(R[-1]) if su.gas else 0.0)
-        ev = dict(m=m, J=J, W=W, R=R, res=res)
+        ev = dict(m=m, J=J, W=W, R=R, res=res, r_new=r_new)
         if not tangent:
             return ev
-        dPdp = np.einsum("abeq,beq->aeq", dPds, m["dsdp"] - M_VEC[:, None, None])
-        A = np.einsum("abeq,bceq,cdeq->adeq", dPds, m["D"], m["E"], optimize=True) + dPdg
+        # deviatoric part (weight theta) and pressure part (weight 1) of the tangent
+        A_s = np.einsum("abeq,bceq,cdeq->adeq", dPds, m["D"], m["E"], optimize=True) + dPdg_s
+        A = th * A_s + dPdg_p
         Kuu = np.einsum("ajeq,abeq,bkeq,eq->jke", sp_.B, A, sp_.B, w, optimize=True)
         if su.dynamic:
             Kuu = Kuu + cm * Me
+        dPdp = np.einsum("abeq,beq->aeq", dPds, th * m["dsdp"] - M_VEC[:, None, None])
         Kup = np.einsum("ajeq,aeq,keq,eq->jke", sp_.B, dPdp, sp_.psi, w, optimize=True)
         Kpu = np.einsum("keq,aeq,ajeq,eq->kje", sp_.psi, dJ, sp_.B, w, optimize=True)
-        parts = [Kuu, Kup, Kpu] + hess
+        parts = [Kuu, Kup, Kpu] + [th * h for h in hess]
         if su.gas:
             name, p10, gam = su.gas
             V = W[name]
             dWf = np.concatenate([dWcav[0], dWcav[1]]).ravel()
-            parts += [-dWf, (gam * (st.V1_0 / V) ** gam / V) * dWf, [1.0 / p10]]
+            parts += [-th * dWf, (gam * (st.V1_0 / V) ** gam / V) * dWf, [1.0 / p10]]
         ev["K"] = pat.matrix(parts)
         return ev
-
 
     def _repattern(self, space, pat):
         """The pattern of the moved mesh: the topology is the same, so it is reused."""
