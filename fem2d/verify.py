@@ -5,6 +5,7 @@
 Each benchmark runs the solver on a problem with a closed-form (or 1-D exact) answer from
 fem2d.references and prints the error against it:
 
+- shell:        a pressurised elastic thick shell against Lame's incompressible solution;
 - deep-cavity:  a pressurised elastic cavity at depth 10 a under a free surface: the wall
   displacement against the infinite-medium value p a / (4 mu) (0.5%), the uplift above it
   against Mogi's incompressible point source p a^3 / (2 mu d^2) (1%);
@@ -93,12 +94,28 @@ def deep_cavity(resolution="fast"):
     ]
 
 
+def shell(resolution="fast"):
+    """The elastic thick shell b = 20 a under a cavity pressure (Lame, incompressible)."""
+    a, b, mu, pc = 1.0, 20.0, 1.0, 1e-6
+    mesh = annulus_mesh(a, b, *_shell(resolution))
+    t0 = time.perf_counter()
+    su = Setup(Material(1.0, mu, 1e9, 0.0), pressures={"cavity": pc, "far": 0.0}, dynamic=False, pin_z=(b, 0.0))
+    sim = Simulation(mesh, su)
+    sim.step(1.0)
+    u, _ = _wall_radial_displacement(sim)
+    K, _M = ref.cavity_radial_stiffness_and_mass(a, mu, 1.0, b=b)
+    return [_result("shell", "elastic wall displacement (b = 20 a)", 4 * math.pi * a ** 2 * pc / K, u, 1e-3,
+                    resolution, _dofs(sim), time.perf_counter() - t0, "incompressible Lame shell")]
+
+
 def _shell(resolution):
     return {"fast": (12, 24), "fine": (48, 96), "medium": (24, 48)}[resolution]
 
 
 def hill(resolution="fast", nsteps=10):
-    a, b, mu, tau_y = 1.0, 20.0, 1.0, 1e-4
+    # tau_y / mu small: the solver is finite-strain, the reference small-strain; the wall's area
+    # grows by 2 u / a, which moves u(a) by about 3 x that (c^3 and c ~ exp(p_c / 2 Y))
+    a, b, mu, tau_y = 1.0, 20.0, 1.0, 1e-5
     Y = math.sqrt(3.0) * tau_y
     pc = 2 * Y * math.log(2.0) + 2 * Y / 3 * (1 - 8 / b ** 3)      # plastic radius 2 a
     exact = ref.hill_cavity_expansion(a, pc, mu, Y, b=b)
@@ -116,8 +133,8 @@ def hill(resolution="fast", nsteps=10):
 
 
 def coulomb(resolution="fast", nsteps=10):
-    a, b, mu, c, k, pinf = 1.0, 20.0, 1.0, 1e-4, 0.3, 1e-4
-    pc = pinf + 2.5e-4
+    a, b, mu, c, k, pinf = 1.0, 20.0, 1.0, 1e-5, 0.3, 1e-5
+    pc = pinf + 2.5e-5
     exact = ref.pressure_dependent_cavity_expansion(a, pc, mu, c, k, p_inf=pinf, b=b)
     mesh = annulus_mesh(a, b, *_shell(resolution))
     t0 = time.perf_counter()
@@ -237,7 +254,7 @@ def energy(resolution="fast"):
     ]
 
 
-BENCHMARKS = {"deep-cavity": deep_cavity, "hill": hill, "coulomb": coulomb, "gravity": gravity,
+BENCHMARKS = {"deep-cavity": deep_cavity, "shell": shell, "hill": hill, "coulomb": coulomb, "gravity": gravity,
               "ringing": ringing, "energy": energy}
 
 
@@ -272,11 +289,18 @@ def main(argv=None):
     ap.add_argument("--only", nargs="*", choices=list(BENCHMARKS), default=None)
     ap.add_argument("--json", action="store_true", help="print a JSON list of the results")
     ap.add_argument("--convergence", action="store_true", help="Hill's benchmark on three meshes, with the order")
+    ap.add_argument("--markdown", action="store_true", help="print the results as a markdown table")
     a = ap.parse_args(argv)
     if a.convergence:
         hill_convergence()
         return 0
-    rows = run(a.resolution, a.only, echo=(lambda s: None) if a.json else print)
+    rows = run(a.resolution, a.only, echo=(lambda s: None) if (a.json or a.markdown) else print)
+    if a.markdown:
+        print("| benchmark | quantity | reference | value | error | bound | DOFs | wall time |")
+        print("|---|---|---|---|---|---|---|---|")
+        for r in rows:
+            print(f"| {r['name']} | {r['quantity']} | {r['reference']:.5g} | {r['value']:.5g} | {r['rel_error']:.2e} | "
+                  f"{r['tolerance']:.0e} | {r['dofs']} | {r['wall_time']:.1f} s |")
     if a.json:
         print(json.dumps([{k: r[k] for k in ("name", "quantity", "reference", "value", "rel_error", "tolerance",
                                              "passed", "resolution", "dofs", "wall_time", "note")} for r in rows],

@@ -4,7 +4,7 @@ import pytest
 from fem2d import verify
 
 
-@pytest.mark.parametrize("name", ["deep-cavity", "hill", "coulomb", "gravity", "ringing", "energy"])
+@pytest.mark.parametrize("name", ["deep-cavity", "shell", "hill", "coulomb", "gravity", "ringing", "energy"])
 def test_benchmark_fast(name):
     rows = verify.BENCHMARKS[name]("fast")
     for r in rows:
