@@ -107,7 +107,7 @@ def return_map(s_old, g, p, mu, c, k):
     dgamma = np.where(plastic, (tau_tr - tau_y) / mu, 0.0)     # plastic shear strain increment
     sigma = s - p * M_VEC.reshape(4, *([1] * len(shape)))
     return dict(s=s, sigma=sigma, plastic=plastic, D=D, dsdp=dsdp, E=E, dgamma=dgamma, tau_y=tau_y,
-                s_trial=s_tr)
+                s_trial=s_tr, s_rot=s_rot)
 
 
 def piola(sigma, g):

@@ -369,7 +369,10 @@ class Simulation:
         du, p = x[:Nu], x[Nu:Nu + Np]
         m = ev["m"]
         new_mesh = moved_mesh(sp_, du)
-        new_space = Space(new_mesh)
+        try:
+            new_space = Space(new_mesh)
+        except Exception as e:            # skfem refuses a zero Jacobian
+            raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: the moved mesh is degenerate ({e})") from None
         # skfem integrates with |det|: an element turned inside out shows only as a sign change
         orient = np.sign(sp_.ub.mapping.detDF(sp_.ub.X).mean(axis=1))[:, None]
         detmin = float(np.min(new_space.ub.mapping.detDF(new_space.ub.X) * orient))
@@ -382,7 +385,11 @@ class Simulation:
         else:
             a_new, v_new = st.a, du / dt
         # plastic dissipation of the step: s : (s_trial - s) / (2 mu) over the step's volume
-        diss = float(np.sum(np.einsum("ieq,ieq->eq", m["s"], m["s_trial"] - m["s"]) * w)) / (2 * mat.shear_modulus)
+        # the work of the stress on the plastic strain (s_trial - s) / (2 mu) of the step, with the
+        # stress averaged over the step as the trapezoidal rule averages the forces (so that the
+        # budget closes to the order of the time integration; backward Euler would take s alone)
+        s_avg = 0.5 * (m["s"] + m["s_rot"]) if su.dynamic and su.damping == 0.0 else m["s"]
+        diss = float(np.sum(np.einsum("ieq,ieq->eq", s_avg, m["s_trial"] - m["s"]) * w)) / (2 * mat.shear_modulus)
         work = dict(st.work)
         work["plastic"] += diss
         new = State(space=new_space, pattern=self._repattern(new_space, pat), t=t_new, v=v_new, a=a_new, p=p,
@@ -392,7 +399,8 @@ class Simulation:
         if su.gas:
             name, p10, gam = su.gas
             new.p1, new.V1, new.V1_0 = float(x[-1]), ev["W"][name], st.V1_0
-            work["gas"] = p10 * st.V1_0 / (gam - 1) - new.p1 * new.V1 / (gam - 1)
+            # the gas's internal energy given up in the step (exact for the adiabat)
+            work["gas"] += (st.p1 * st.V1 - new.p1 * new.V1) / (gam - 1)
         for name in pat.names:
             if not (su.gas and name == su.gas[0]):
                 pv = su.pressures[name]
@@ -484,6 +492,63 @@ class Simulation:
             parts += [-th * dWf, (gam * (st.V1_0 / V) ** gam / V) * dWf, [1.0 / p10]]
         ev["K"] = pat.matrix(parts)
         return ev
+
+    def remeshed(self, mesh):
+        """This simulation carried onto a new mesh of the current domain: velocity, pressure and
+        initial positions by interpolation, the stress deviator and plastic strain by a bounded
+        projection (fem2d.transfer); the velocity then projected onto the incompressible fields
+        (M v - G^T l = M v_old, G v = 0), and the gas law re-referenced so that p1 is unchanged."""
+        from . import transfer as tr
+        su = self.setup
+        old = self.state
+        space = Space(mesh)
+        loc = tr.Locator(old.space.mesh)
+        v = tr.transfer_nodal(old.space.ub, space.ub, old.v, locator=loc)
+        X0 = tr.transfer_nodal(old.space.ub, space.ub, old.X0, locator=loc)
+        p = tr.transfer_nodal(old.space.pb, space.pb, old.p, locator=loc)
+        qt = tr.QuadratureTransfer(old.space.ub, space.ub)
+        s = np.array([qt(old.s[i]) for i in range(4)])
+        gp = qt(old.gp)
+        yielding = tr.transfer_quadrature_nearest(old.space.ub, space.ub, old.yielding.astype(float)) > 0.5
+        new_sim = Simulation.__new__(Simulation)
+        new_sim.__dict__.update(self.__dict__)
+        pat = new_sim._pattern(space)
+        st = State(space=space, pattern=pat, t=old.t, v=v, a=np.zeros(space.ub.N), p=p, s=s, gp=gp,
+                   yielding=yielding, X0=X0, work=dict(old.work))
+        st.work0 = old.work0
+        st.p1, st.V1_0 = old.p1, old.V1_0
+        if su.gas:
+            name, _, _ = su.gas
+            X = dof_positions(space)
+            rd, zd = pat.pieces[name]
+            st.V1 = volume_functional(X[rd], X[zd], order=1)[0]
+            st.V1_0 = old.V1_0 * st.V1 / old.V1          # keeps p1 = p1(0) (V1_0 / V1)^gamma
+        st.v = new_sim._divergence_free(st)
+        st.rdev = new_sim._rest_force(st)
+        new_sim.state = st
+        new_sim.linear = LinearSolver(su.solver)
+        new_sim._last_dt = None
+        return new_sim
+
+    def _divergence_free(self, st):
+        """The M-orthogonal projection of st.v onto the fields with int q div v r dA = 0."""
+        sp_, pat = st.space, st.pattern
+        Nu, Np = pat.Nu, pat.Np
+        Me = sp_.mass_local(self.setup.material.density)
+        w = sp_.w
+        Kup = -np.einsum("ajeq,a,keq,eq->jke", sp_.B, G0, sp_.psi, w, optimize=True)
+        Kpu = np.einsum("keq,a,ajeq,eq->kje", sp_.psi, G0, sp_.B, w, optimize=True)
+        parts = [Me, Kup, Kpu] + [np.zeros((6, 6, pat.pieces[n][0].shape[1])) for n in pat.names]
+        rhs_u = np.bincount(sp_.edofs.ravel(), weights=np.einsum("jke,ke->je", Me, st.v[sp_.edofs]).ravel(),
+                            minlength=Nu)
+        rhs = np.concatenate([rhs_u, np.zeros(Np)])
+        if self.setup.gas:
+            nfd = pat.pieces[self.setup.gas[0]][0].size * 2
+            parts += [np.zeros(nfd), np.zeros(nfd), [1.0]]
+            rhs = np.concatenate([rhs, [0.0]])
+        x = np.zeros(pat.N)
+        x[pat.free] = LinearSolver(self.setup.solver)(pat.matrix(parts), rhs[pat.free])
+        return x[:Nu]
 
     def _repattern(self, space, pat):
         """The pattern of the moved mesh: the topology is the same, so it is reused."""

@@ -1,0 +1,495 @@
+"""The dome stage of a scene with the finite-element reference, to breakdown, then the crater.
+
+The same scene as the radial model, from the same initial state, to the same breakdown
+criterion, with the same observables:
+
+- domain: the ground z = 0, the charge centre at depth H with the whole spherical cavity of
+  radius r1, the axis, and a far circle of radius `far` x H about the charge (fixed; the
+  distance is checked by benchmarks/fem2d_domain.py); a structured mesh fine at the cavity and
+  in the dome, graded outwards (fem2d.mesh);
+- initial state: lithostatic pressure p2 + rho g depth, no stress deviator, the cavity gas at
+  p1(0), the velocity v_r = Q(theta) / rho_c^2 about the charge with Q from (4.1) along every
+  ray (r2 the distance to the outer boundary along it);
+- the dome stage: implicit steps (fem2d.stepper), the step set by the motion of the surface,
+  cut and retried when Newton fails or an element inverts; a new mesh of the current domain,
+  with every field carried over (fem2d.transfer), when the elements' quality drops;
+- breakdown when the apex has risen by breakdown_rise x H (a camouflet when it stops first);
+- the ballistic stage (radial.ballistics) on the material at breakdown, grouped into rays by
+  its initial angle about the charge so that (5.1) is applied to each ray's centre of mass as
+  in the radial model: theta+, R+ = H tan theta+, the slope correction and the heap.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time as _time
+from types import SimpleNamespace
+
+import numpy as np
+
+from radial import equations as eq
+from radial.ballistics import ballistic_stage
+from radial.scene import load_scene
+from radial.solver import Profile
+
+from .mesh import RayMeshSpec, quality, ray_mesh
+from .stepper import Material, Setup, Simulation, StepFailed, dof_positions
+
+__all__ = ["PRESETS", "solve", "FemResult"]
+
+# mesh presets: lines reaching the surface, lines below, layers; each halves the last's size
+PRESETS = {
+    "coarse": dict(n_up=24, n_down=8, n_r=14),
+    "medium": dict(n_up=48, n_down=16, n_r=28),
+    "fine": dict(n_up=96, n_down=32, n_r=56),
+}
+FAR = 4.0            # far circle radius / H (benchmarks/fem2d_domain.py)
+
+
+@dataclasses.dataclass
+class FemResult:
+    """Plain data, the same names as the radial model's result where they mean the same."""
+
+    outcome: str
+    crater_radius: float
+    crater_radius_final: float
+    breakdown_time: float
+    apex_velocity: float
+    apex_rise: float
+    theta_plus: float
+    resolution: str
+    dofs: int
+    steps: int
+    remeshes: int
+    wall_time: float
+    volume_drift: float
+    energy_error: float
+    cavity_pressure: float
+    cavity_volume: float
+    history: dict
+    profiles: list
+    frames: list = dataclasses.field(default_factory=list)
+    rays: dict | None = None            # the ray-grouped material at breakdown
+    heap_x: np.ndarray | None = None
+    heap_h: np.ndarray | None = None
+    heap_edges: np.ndarray | None = None
+    ejected_mass: float = 0.0
+    slope_corrected: bool = False
+    notes: list = dataclasses.field(default_factory=list)
+    scene: object = None
+    breakdown_mesh: object = None       # MeshTri2 at breakdown (for pictures)
+    breakdown_fields: dict | None = None
+
+    def metrics(self) -> dict:
+        return {"outcome": self.outcome, "crater_radius": float(self.crater_radius),
+                "crater_radius_final": float(self.crater_radius_final),
+                "breakdown_time": float(self.breakdown_time), "apex_velocity": float(self.apex_velocity),
+                "dofs": int(self.dofs), "volume_drift": float(self.volume_drift),
+                "wall_time": float(self.wall_time), "resolution": self.resolution, "steps": int(self.steps),
+                "remeshes": int(self.remeshes), "energy_error": float(self.energy_error),
+                "theta_plus_deg": math.degrees(self.theta_plus), "apex_rise": float(self.apex_rise)}
+
+    def summary(self) -> str:
+        H = self.scene["charge.depth"]
+        lines = [
+            f"fem2d reference, {self.resolution} ({self.dofs} DOFs): outcome {self.outcome}",
+            f"  R+ (intermediate crater radius)  {self.crater_radius:.4g} m  (R+/H = {self.crater_radius / H:.4g})",
+            f"  final crater radius (slope)      {self.crater_radius_final:.4g} m",
+            f"  breakdown time                   {self.breakdown_time:.4g} s",
+            f"  apex velocity at breakdown       {self.apex_velocity:.4g} m/s",
+            f"  steps / remeshes / wall time     {self.steps} / {self.remeshes} / {self.wall_time:.1f} s",
+            f"  volume drift / energy budget     {self.volume_drift:.1e} / {self.energy_error:.1e}",
+        ]
+        lines += [f"  note: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+
+# ------------------------------------------------------------------------------ set-up
+
+
+def scene_setup(scene):
+    v = scene.values
+    p1_0 = v["charge.cavity_pressure"]
+    if p1_0 is None:
+        p1_0 = float(eq.initial_cavity_pressure(v["charge.gamma"], v["charge.gas_fraction"], v["charge.energy"],
+                                                v["charge.cavity_radius"]))
+    mat = Material(v["medium.density"], v["medium.shear_modulus"], v["medium.cohesion"], v["medium.friction"])
+    return Setup(mat, gravity=v["ambient.gravity"], roller=("axis",), fixed=("far",),
+                 pressures={"surface": v["ambient.pressure"]}, gas=("cavity", float(p1_0), v["charge.gamma"]),
+                 lithostatic=(v["ambient.pressure"], 0.0), dynamic=True), p1_0
+
+
+def scene_mesh(scene, resolution, far=FAR):
+    v = scene.values
+    H, a = v["charge.depth"], v["charge.cavity_radius"]
+    pr = PRESETS[resolution] if isinstance(resolution, str) else resolution
+    spec = RayMeshSpec(H=H, a=a, Rf=far * H, n_theta_up=pr["n_up"], n_theta_down=pr["n_down"], n_r=pr["n_r"],
+                       max_growth=1.3)
+    return ray_mesh(spec), spec
+
+
+def initial_velocity(scene, Rf):
+    """v_r = Q(theta) / R^2 about the charge, Q from (4.1) with r2 the distance to the boundary."""
+    v = scene.values
+    H, r1, rho = v["charge.depth"], v["charge.cavity_radius"], v["medium.density"]
+    alpha, E = v["charge.kinetic_fraction"], v["charge.energy"]
+    if alpha <= 0:
+        return None
+
+    def fn(r, z):
+        dz = z + H
+        R = np.hypot(r, dz)
+        th = np.arctan2(r, dz)
+        c = np.cos(th)
+        r2 = np.where(c > H / Rf, H / np.maximum(c, 1e-300), Rf)
+        M = r2 ** 3 - r1 ** 3
+        v0 = eq.initial_velocity(np.full_like(r2, r1), r2, M, alpha, E, rho)       # (4.1)
+        Q = eq.flux(eq.sum_squares(r1, r2), v0)                                      # (2.7)
+        vr = Q / np.maximum(R, 1e-300) ** 2
+        return vr * np.sin(th), vr * np.cos(th)
+    return fn
+
+
+# ------------------------------------------------------------------------------ observables
+
+
+def surface_profile(st):
+    """The ground surface now: (x, z) of its P2 nodes sorted outwards, and its initial x."""
+    ub = st.space.ub
+    X = dof_positions(st.space)
+    d = ub.get_dofs("surface")
+    rd, zd = d.all("u^1"), d.all("u^2")
+    o = np.argsort(st.X0[rd])
+    return X[rd][o], X[zd][o], st.X0[rd][o]
+
+
+def apex(st):
+    """Height and vertical velocity of the surface on the axis."""
+    ub = st.space.ub
+    zd = ub.get_dofs("surface").all("u^2")
+    rpos = ub.doflocs[0, zd]
+    k = zd[np.argmin(rpos)]
+    X = dof_positions(st.space)
+    return float(X[k]), float(st.v[k])
+
+
+def mesh_quality(st):
+    """Smallest angle (deg) of the vertex triangles and smallest element Jacobian ratio."""
+    m = st.space.mesh
+    q = quality(SimpleNamespace(p=m.doflocs[:, :m.nvertices], t=m.t))
+    d = st.space.ub.mapping.detDF(st.space.ub.X)
+    ratio = float(np.min(np.abs(d).min(axis=1) / np.abs(d).max(axis=1)))
+    return q["min_angle_deg"], ratio
+
+
+def material_rays(st, H, rho, n_bins, theta_max):
+    """The material grouped into rays by its initial angle about the charge: each element's
+    mass, and per ray the mass, centre of mass and mean velocity (as the radial model's rays)."""
+    sp_ = st.space
+    w = sp_.w
+    mass_q = rho * 2 * math.pi * w                        # per quadrature point
+    X = dof_positions(sp_)
+    xq = sp_.vec_of(X)                                    # current positions at the qps
+    x0q = sp_.vec_of(st.X0)                               # initial positions
+    vq = sp_.vec_of(st.v)
+    ang = np.arctan2(x0q[0], x0q[1] + H)
+    edges = np.linspace(0.0, theta_max, n_bins + 1)
+    k = np.clip(np.searchsorted(edges, ang.ravel(), side="right") - 1, 0, n_bins - 1)
+    inside = ang.ravel() < theta_max
+    m = mass_q.ravel()
+    out = {}
+    for name, arr in (("x", xq[0]), ("z", xq[1]), ("u", vq[0]), ("w", vq[1])):
+        out[name] = np.bincount(k[inside], weights=(m * arr.ravel())[inside], minlength=n_bins)
+    M = np.bincount(k[inside], weights=m[inside], minlength=n_bins)
+    Ms = np.where(M > 0, M, 1.0)
+    rays = {name: out[name] / Ms for name in out}
+    rays["mass"] = M
+    rays["angle"] = 0.5 * (edges[1:] + edges[:-1])
+    rays["edges"] = edges
+    # the material points themselves (for the heap)
+    rays["points"] = dict(angle=ang.ravel(), x=xq[0].ravel(), z=xq[1].ravel(), u=vq[0].ravel(),
+                          w=vq[1].ravel(), mass=m)
+    return rays
+
+
+# ------------------------------------------------------------------------------ the run
+
+
+class _Progress:
+    def __init__(self, enabled, target):
+        self.on = enabled
+        self.target = target
+        self.t0 = _time.perf_counter()
+        self.last = 0.0
+
+    def update(self, rise, t, steps, remeshes, force=False):
+        if not self.on:
+            return
+        now = _time.perf_counter()
+        if not force and now - self.last < 0.5:
+            return
+        self.last = now
+        f = max(0.0, min(1.0, rise / self.target)) if self.target > 0 else 0.0
+        bar = "#" * int(30 * f) + "." * (30 - int(30 * f))
+        sys.stderr.write(f"\r  fem2d [{bar}] rise {100 * f:5.1f}% of breakdown  t = {t:.4g} s  "
+                         f"steps {steps}  remeshes {remeshes}  {now - self.t0:6.0f} s ")
+        sys.stderr.flush()
+
+    def close(self):
+        if self.on:
+            sys.stderr.write("\n")
+
+
+def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
+          frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
+          motion=0.05, damping=0.0):
+    """Run the finite-element reference on a scene (a Scene, a shipped name or a path).
+
+    resolution: "coarse", "medium" or "fine" (PRESETS). motion: largest move of the surface in
+    a step, as a fraction of the smallest element size at the surface. Returns a FemResult."""
+    t_start = _time.perf_counter()
+    scene = load_scene(scene)
+    if isinstance(resolution, str) and resolution not in PRESETS:
+        raise ValueError(f"resolution = {resolution!r}: it must be one of {', '.join(PRESETS)}")
+    v = scene.values
+    H = v["charge.depth"]
+    rho = v["medium.density"]
+    setup, p1_0 = scene_setup(scene)
+    setup.damping = damping
+    rm, spec = scene_mesh(scene, resolution, far)
+    mesh = rm.quadratic()
+    sim = Simulation(mesh, setup, velocity=initial_velocity(scene, spec.Rf))
+    rise_break = v["model.breakdown_rise"] * H
+    t_char = max(H * math.sqrt(rho / p1_0), math.sqrt(H / v["ambient.gravity"]) if v["ambient.gravity"] > 0 else 0)
+    t_max = v["model.max_time"] or 40.0 * t_char
+    prog = _Progress(sys.stderr.isatty() if progress is None else progress, rise_break)
+    notes = []
+
+    vol0 = sim.state.space.volume()
+    hist = {k: [] for k in ("time", "apex_rise", "apex_velocity", "cavity_pressure", "cavity_volume",
+                             "kinetic_energy", "elastic_energy", "gravity_energy", "gas_work", "ambient_work",
+                             "plastic_dissipation", "volume", "dt", "newton", "plastic_fraction")}
+
+    def record(s):
+        st = s.state
+        z, w = apex(st)
+        e = s.energies()
+        hist["time"].append(st.t)
+        hist["apex_rise"].append(z)
+        hist["apex_velocity"].append(w)
+        hist["cavity_pressure"].append(st.p1)
+        hist["cavity_volume"].append(2 * math.pi * st.V1)
+        for key, name in (("kinetic_energy", "kinetic"), ("elastic_energy", "elastic"),
+                          ("gravity_energy", "gravity"), ("gas_work", "gas_work"),
+                          ("ambient_work", "ambient_work"), ("plastic_dissipation", "plastic")):
+            hist[key].append(2 * math.pi * e[name])
+        hist["volume"].append(st.space.volume())
+        hist["plastic_fraction"].append(float(st.yielding.mean()))
+
+    record(sim)
+    hist["dt"].append(0.0)
+    hist["newton"].append(0)
+    profiles = []
+    rise_levels = sorted(f * H for f in profile_rises)
+    times = sorted(set(float(t) for t in profile_times) | set(float(t) for t in frame_times))
+    frames = []
+    krise = 0
+    # the first step: the surface moves about `motion` of an element under its velocity and
+    # the acceleration of the gas on the roof, a0 ~ p1 / (rho (H - r1))
+    h_min = _surface_size(sim.state)
+    a0 = p1_0 / (rho * (H - v["charge.cavity_radius"]))
+    vmax0 = _surface_speed(sim.state)
+    d = motion * h_min
+    dt = 2 * d / (vmax0 + math.sqrt(vmax0 ** 2 + 2 * a0 * d) + 1e-300)
+    outcome = None
+    steps = 0
+    remeshes = 0
+    fresh = mesh_quality(sim.state)
+    cuts = 0
+    prev = None
+    while outcome is None:
+        st = sim.state
+        z_now, w_now = apex(st)
+        if steps >= max_steps:
+            outcome = "step_limit"
+            notes.append(f"max_steps = {max_steps} reached at t = {st.t:.4g} s")
+            break
+        if st.t >= t_max:
+            outcome = "timeout"
+            notes.append(f"max_time = {t_max:.4g} s reached before breakdown")
+            break
+        dt_step = min(dt, t_max - st.t)
+        hit = None
+        if times and st.t + dt_step >= times[0] - 1e-15 * max(1.0, st.t):
+            dt_step = max(times[0] - st.t, 1e-30)
+            hit = times.pop(0)
+        saved = sim.state
+        try:
+            info = sim.step(dt_step)
+        except StepFailed as e:
+            sim.state = saved
+            cuts += 1
+            if cuts > 10:
+                outcome = "failed"
+                notes.append(f"the step at t = {st.t:.6g} s (step {steps + 1}) failed after 10 cuts of dt: {e}")
+                break
+            dt *= 0.5
+            if hit is not None:
+                times.insert(0, hit)
+            continue
+        cuts = 0
+        steps += 1
+        prev = saved
+        record(sim)
+        hist["dt"].append(dt_step)
+        hist["newton"].append(info["iterations"])
+        stn = sim.state
+        z_new, w_new = apex(stn)
+        # outputs at apex rises and times
+        while krise < len(rise_levels) and z_new >= rise_levels[krise] > z_now - 1e-300:
+            s_ = (rise_levels[krise] - z_now) / (z_new - z_now) if z_new > z_now else 1.0
+            profiles.append(_interp_profile(prev, stn, s_, H, f"{profile_rises_label(rise_levels[krise] / H)}"))
+            krise += 1
+        if hit is not None:
+            if hit in [float(t) for t in profile_times]:
+                x, zz, _ = surface_profile(stn)
+                profiles.append(Profile(time=stn.t, rise=z_new, label=f"t={hit:g}", x=x, z=zz))
+            if hit in [float(t) for t in frame_times]:
+                frames.append(_frame(stn))
+        prog.update(z_new, stn.t, steps, remeshes)
+        if z_new >= rise_break:
+            outcome = "breakdown"
+            break
+        if w_new <= 0.0 and steps > 2:
+            outcome = "camouflet"
+            break
+        # the next step: the surface moves at most `motion` of its smallest element
+        vs = _surface_speed(stn)
+        h_min = _surface_size(stn)
+        lim = motion * h_min / max(vs, 1e-300)
+        grow = 1.25 if info["iterations"] <= 6 else (1.0 if info["iterations"] <= 10 else 0.7)
+        dt = min(lim, grow * dt_step if hit is None else max(dt, dt_step))
+        # a new mesh when the elements' quality drops below the bounds and well below what a
+        # fresh mesh of the current domain had
+        ang, ratio = mesh_quality(stn)
+        if (ang < remesh_angle and ang < 0.7 * fresh[0]) or (ratio < remesh_ratio and ratio < 0.7 * fresh[1]):
+            try:
+                sim = _remesh(sim, scene, spec, resolution)
+                fresh = mesh_quality(sim.state)
+                remeshes += 1
+            except Exception as e:                      # keep going on the old mesh, say so
+                notes.append(f"remeshing failed at t = {stn.t:.4g} s ({e}); continuing on the old mesh")
+                remesh_angle = -1.0
+                remesh_ratio = -1.0
+    prog.close()
+    st = sim.state
+    H_ = H
+    res = _finish(scene, sim, prev, outcome, rise_break, hist, profiles, frames, notes, resolution, steps,
+                  remeshes, vol0, t_start, H_)
+    return res
+
+
+def profile_rises_label(f):
+    for frac, lab in ((1 / 6, "H/6"), (1 / 3, "H/3"), (1 / 2, "H/2")):
+        if abs(f - frac) < 1e-9:
+            return lab
+    return f"{f:g}H"
+
+
+def _surface_speed(st):
+    ub = st.space.ub
+    d = ub.get_dofs("surface")
+    rd, zd = d.all("u^1"), d.all("u^2")
+    return float(np.max(np.hypot(st.v[rd], st.v[zd])))
+
+
+def _surface_size(st):
+    m = st.space.mesh
+    f = m.boundaries["surface"]
+    e = m.facets[:, f]
+    p = m.doflocs
+    return float(np.min(np.hypot(*(p[:, e[1]] - p[:, e[0]]))))
+
+
+def _interp_profile(a, b, s, H, label):
+    xa, za, _ = surface_profile(a.state if hasattr(a, "state") else a)
+    xb, zb, _ = surface_profile(b)
+    if xa.shape != xb.shape:            # a remesh between: take the later one
+        xa, za = xb, zb
+    x = xa + s * (xb - xa)
+    z = za + s * (zb - za)
+    t = a.t + s * (b.t - a.t)
+    return Profile(time=float(t), rise=float(z[0]), label=label, x=x, z=z)
+
+
+def _frame(st):
+    """The fields of a state for a VTK frame (copied)."""
+    sp_ = st.space
+    s2 = np.einsum("ieq,ieq->eq", st.s, st.s)
+    return dict(time=st.t, doflocs=sp_.mesh.doflocs.copy(), t=sp_.mesh.t.copy(), ub_nodal=sp_.ub.nodal_dofs.copy(),
+                ub_facet=sp_.ub.facet_dofs.copy(), v=st.v.copy(), X0=st.X0.copy(), p=st.p.copy(),
+                tau=np.sqrt(s2 / 2).mean(axis=1), gp=st.gp.mean(axis=1), yielding=st.yielding.mean(axis=1))
+
+
+def _remesh(sim, scene, spec, resolution):
+    from .remesh import remesh
+    return remesh(sim, spec, PRESETS[resolution] if isinstance(resolution, str) else resolution)
+
+
+def _finish(scene, sim, prev, outcome, rise_break, hist, profiles, frames, notes, resolution, steps, remeshes,
+            vol0, t_start, H):
+    v = scene.values
+    st = sim.state
+    hist = {k: np.array(val) for k, val in hist.items()}
+    t_end = st.t
+    z_end, w_end = apex(st)
+    if outcome == "breakdown" and prev is not None:
+        # interpolate the breakdown instant between the last two states
+        z_prev = hist["apex_rise"][-2]
+        s_ = (rise_break - z_prev) / (z_end - z_prev) if z_end > z_prev else 1.0
+        t_end = hist["time"][-2] + s_ * (st.t - hist["time"][-2])
+        w_end = hist["apex_velocity"][-2] + s_ * (w_end - hist["apex_velocity"][-2])
+        z_end = rise_break
+    res = FemResult(outcome="ejection" if outcome == "breakdown" else outcome, crater_radius=0.0,
+                    crater_radius_final=0.0, breakdown_time=float(t_end), apex_velocity=float(w_end),
+                    apex_rise=float(z_end), theta_plus=0.0, resolution=resolution if isinstance(resolution, str) else "custom",
+                    dofs=st.space.ub.N + st.space.pb.N, steps=steps, remeshes=remeshes, wall_time=0.0,
+                    volume_drift=float(st.space.volume() / vol0 - 1.0), energy_error=0.0,
+                    cavity_pressure=float(st.p1), cavity_volume=float(2 * math.pi * st.V1), history=hist,
+                    profiles=profiles, frames=frames, notes=notes, scene=scene)
+    # the energy budget: gas work + ambient work = kinetic + elastic + gravity + plastic dissipation
+    lhs = hist["gas_work"] + hist["ambient_work"]
+    rhs = hist["kinetic_energy"] - hist["kinetic_energy"][0] + hist["elastic_energy"] + hist["gravity_energy"] \
+        + hist["plastic_dissipation"]
+    scale = max(float(np.max(np.abs(lhs))), 1e-300)
+    res.energy_error = float(np.max(np.abs(lhs - rhs)) / scale)
+    if outcome == "breakdown":
+        theta_max = math.radians(89.9)
+        n_bins = 4 * PRESETS["coarse"]["n_up"] if not isinstance(resolution, str) else 2 * PRESETS[resolution]["n_up"]
+        rays = material_rays(st, H, v["medium.density"], n_bins, theta_max)
+        ok = rays["mass"] > 0
+        b = ballistic_stage(rays["angle"][ok], rays["x"][ok], rays["z"][ok], rays["u"][ok], rays["w"][ok],
+                            rays["mass"][ok], H=H, g=v["ambient.gravity"], friction=v["medium.friction"],
+                            rho1=v["medium.heap_density"], heap=False)
+        res.theta_plus = b.theta_plus
+        res.crater_radius = b.crater_radius
+        res.crater_radius_final = b.crater_radius_final
+        res.slope_corrected = b.slope_corrected
+        res.rays = rays
+        if b.theta_plus <= 0:
+            res.outcome = "fallback"
+        # the heap: every piece of material inside theta+ that is thrown out lands on its own
+        P = rays["points"]
+        inside = P["angle"] <= b.theta_plus
+        pb_ = ballistic_stage(P["angle"][inside], P["x"][inside], P["z"][inside], P["u"][inside], P["w"][inside],
+                              P["mass"][inside], H=H, g=v["ambient.gravity"], friction=v["medium.friction"],
+                              rho1=v["medium.heap_density"], heap=True, segments=False)
+        res.heap_x, res.heap_h, res.heap_edges = pb_.heap_x, pb_.heap_h, pb_.heap_edges
+        res.ejected_mass = float(np.sum(P["mass"][inside][pb_.ejected]))
+    elif outcome == "camouflet":
+        res.crater_radius = res.crater_radius_final = 0.0
+    res.breakdown_mesh = st.space.mesh
+    res.breakdown_fields = _frame(st)
+    res.wall_time = _time.perf_counter() - t_start
+    return res
