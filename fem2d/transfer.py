@@ -11,14 +11,20 @@ mid-side nodes). A point is located in two stages:
    candidate is accepted if X is in the reference triangle (to ``tol``).
 2. The points that are left (missed by the straight triangles, e.g. in the sliver between a
    chord and a curved edge, in the neighbour across a curved interior edge, or outside the old
-   mesh) are tried against the ``k`` elements with the nearest centroids (scipy cKDTree):
-   Newton in each, X projected onto the reference triangle (xi >= 0, eta >= 0, xi + eta <= 1)
-   in the metric J^T J of the element map (so the projection is the nearest point of the
-   physical element: exactly for a straight element, to O(distance^2 x curvature) for a curved
-   one), and the candidate whose F_e(projected X) is nearest to the point wins. So a point slightly outside the old mesh gets the nearest element and clamped
-   reference coordinates: the value there is that of the nearest boundary point (an
-   extrapolation by a constant in the normal direction). If the trapezoid map cannot be built
-   (an invalid, overlapping vertex triangulation) stage 2 is used for every point.
+   mesh) are tried against the ``k`` (8) elements with the nearest centroids (scipy cKDTree).
+   The candidates are first screened with their straight triangles: a curved element lies
+   within 4/3 max|mid-side node - chord midpoint| of its vertex triangle, so the candidates that
+   cannot be the nearest are dropped without a Newton solve. In each remaining one: Newton, X
+   projected onto the reference triangle (xi >= 0, eta >= 0, xi + eta <= 1) in the metric
+   J^T J of the element map, then two projected Gauss-Newton steps on |x - F_e(X)| (so the
+   result is the nearest point of the physical element: exactly for a straight element, to
+   round-off for a curved one near it); the candidate whose F_e(X) is nearest to x wins. A
+   point slightly outside the old mesh so gets the nearest element and clamped reference
+   coordinates: its value is that of the nearest boundary point (constant extrapolation along
+   the normal). For points farther than an element or so the nearest element may be missed
+   among the k candidates (then a nearby boundary element, ~1e-4 relative off in distance).
+   If the trapezoid map cannot be built (an invalid, overlapping vertex triangulation), or
+   misses, stage 2 covers every point.
 
 Every located point ends with reference coordinates inside the reference triangle, so the
 values of the P1 hat functions there are in [0, 1] and sum to 1.
@@ -56,7 +62,8 @@ Quadrature-point data (``QuadratureTransfer``, ``transfer_quadrature``). Two met
   local bounds, constants exact; but the limiter acts per component, so a convex constraint
   coupling components (a yield surface) is not guaranteed.
 
-Both methods clip the result to the local bounds as a guard against round-off. Flags and other
+Both methods clip the result to the local bounds as a guard against round-off (clip=False
+leaves it out: the bounds then hold to round-off, ~1e-16 relative). Flags and other
 data that must not be averaged use ``transfer_quadrature_nearest`` (the value of the nearest old
 quadrature point, via a cKDTree). ``conserved_remap_check`` compares int f r dA on the old and the
 new mesh.
@@ -74,6 +81,7 @@ from skfem.element import ElementH1
 __all__ = [
     "Location",
     "Locator",
+    "project_reference",
     "interpolation_matrix",
     "nodal_transfer_matrix",
     "transfer_nodal",
@@ -95,7 +103,7 @@ def _outside(X):
 
 
 def project_reference(X, G=None):
-    """Nearest point of the reference triangle to reference points X (2, ...), in the metric G (2, 2, ...) (default: Euclidean)."""
+    """Nearest point of the reference triangle to X (2, ...) in the metric G (2, 2, ...) or Euclidean."""
     X = np.asarray(X, float)
     if G is None:
         G = np.broadcast_to(np.eye(2).reshape((2, 2) + (1,) * (X.ndim - 1)), (2, 2) + X.shape[1:])
@@ -120,14 +128,12 @@ def project_reference(X, G=None):
 
 @dataclass
 class Location:
-    """Result of a point location: element (n,), reference coordinates ref (2, n) inside the
-    reference triangle, inside (n,) whether the point is in the mesh (to tol), distance (n,)
-    from the point to F_e(ref) (0 for points inside)."""
+    """Where points are: element, reference coordinates, inside flag and distance to the mesh."""
 
-    element: np.ndarray
-    ref: np.ndarray
-    inside: np.ndarray
-    distance: np.ndarray
+    element: np.ndarray   # (n,) element of each point (the nearest one for points outside)
+    ref: np.ndarray       # (2, n) reference coordinates, always in the reference triangle
+    inside: np.ndarray    # (n,) bool: the point is in the mesh (to the locator's tol)
+    distance: np.ndarray  # (n,) |x - F_e(ref)|: 0 inside, distance to the mesh outside
 
 
 _P2_COEF = np.array([                 # x(X) = sum_p c_p m_p(X), m = (1, a, b, a^2, a b, b^2), from
@@ -233,7 +239,7 @@ class Locator:
         return Xf.reshape(shape)
 
     def _nearest(self, x):
-        """Fallback for points x (2, m): best of the k nearest-centroid elements (element, X, distance)."""
+        """Fallback for points x (2, m): the best of the k nearest-centroid elements."""
         m = x.shape[1]
         _, cand = self.tree.query(x.T, k=self.k)
         cand = np.asarray(cand, np.int64).reshape(m, -1).T                      # (k, m)
@@ -249,16 +255,21 @@ class Locator:
         Ek, xs = cand[ks, ms], x[:, ms]
         Xs = self.invert(xs, Ek)                                                 # Newton
         ins = _outside(Xs) <= self.tol
-        Ps = project_reference(Xs)
+        J = self.jacobian(project_reference(Xs), Ek)
+        Ps = project_reference(Xs, np.einsum("ki...,kj...->ij...", J, J))      # physical metric
+        res = xs - self._F(Ps, Ek)
+        ds = np.linalg.norm(res, axis=0)
         for _ in range(2):                       # projected Gauss-Newton on |x - F(X)|, X in T
             J = self.jacobian(Ps, Ek)
-            res = xs - self._F(Ps, Ek)
             det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
             det = np.where(np.abs(det) < 1e-300, 1e-300, det)
             step = np.stack([(J[1, 1] * res[0] - J[0, 1] * res[1]) / det,
                              (J[0, 0] * res[1] - J[1, 0] * res[0]) / det])
-            Ps = project_reference(Ps + step, np.einsum("ki...,kj...->ij...", J, J))
-        ds = np.linalg.norm(self._F(Ps, Ek) - xs, axis=0)
+            P2 = project_reference(Ps + step, np.einsum("ki...,kj...->ij...", J, J))
+            r2 = xs - self._F(P2, Ek)
+            d2 = np.linalg.norm(r2, axis=0)
+            better = d2 < ds
+            Ps, res, ds = np.where(better, P2, Ps), np.where(better, r2, res), np.where(better, d2, ds)
         ds = np.where(ins, 0.0, ds)
         alt = P0[:, ks, ms]                                                      # if Newton failed
         da = np.linalg.norm(self._F(alt, Ek) - xs, axis=0)
@@ -346,7 +357,7 @@ def _matrix_at(basis, loc: Location):
 
 
 def interpolation_matrix(basis, x, locator=None) -> sp.csr_matrix:
-    """CSR P with P @ u = values at points x (2, n) of a field u of basis (vector: r rows, then z rows)."""
+    """CSR P: P @ u = values of a field u of basis at points x (2, n) (vector: all r, then all z)."""
     loc = _locator_for(basis, locator).locate(x)
     return _matrix_at(basis, loc)
 
@@ -373,7 +384,7 @@ def nodal_transfer_matrix(old_basis, new_basis, locator=None) -> sp.csr_matrix:
 
 
 def transfer_nodal(old_basis, new_basis, field, locator=None):
-    """A field (N_old, ...) of old_basis carried to new_basis by interpolation at its dof locations."""
+    """A field (N_old, ...) of old_basis carried to new_basis by interpolation at its dofs."""
     return nodal_transfer_matrix(old_basis, new_basis, locator) @ np.asarray(field)
 
 
@@ -403,15 +414,15 @@ def _patch_bounds(t, qmin, qmax):
 
 
 class QuadratureTransfer:
-    """Reusable transfer of quadrature-point data (..., nel_old, nq_old) to new_basis's points."""
+    """Reusable transfer of quadrature data (..., nel_old, nq_old) to new_basis's points."""
 
     def __init__(self, old_basis, new_basis, method: str = "lumped", weight: str = "r",
-                 locator=None):
+                 locator=None, clip: bool = True):
         if method not in ("lumped", "linear"):
             raise ValueError(f"method must be 'lumped' or 'linear', got {method!r}")
         if weight not in ("r", "area"):
             raise ValueError(f"weight must be 'r' or 'area', got {weight!r}")
-        self.method, self.weight = method, weight
+        self.method, self.weight, self.clip = method, weight, clip
         mesh = old_basis.mesh
         self.t = mesh.t
         self.nel_old, self.nq_old = np.asarray(old_basis.dx).shape
@@ -471,18 +482,19 @@ class QuadratureTransfer:
             lin = ce[:, 0] + X[0] * ce[:, 1] + X[1] * ce[:, 2]
             me = m[:, E]
             out = me + phi[:, E] * (lin - me)
-        out = np.clip(out, lo[:, E], hi[:, E])
+        if self.clip:                                                 # round-off guard
+            out = np.clip(out, lo[:, E], hi[:, E])
         return out.reshape(lead + tuple(self.new_shape))
 
 
 def transfer_quadrature(old_basis, new_basis, q, method: str = "lumped", weight: str = "r",
-                        locator=None):
+                        locator=None, clip: bool = True):
     """Quadrature data q (..., nel_old, nq) carried to new_basis's quadrature points (bounded)."""
-    return QuadratureTransfer(old_basis, new_basis, method, weight, locator)(q)
+    return QuadratureTransfer(old_basis, new_basis, method, weight, locator, clip)(q)
 
 
 def transfer_quadrature_nearest(old_basis, new_basis, q):
-    """Quadrature data (any dtype, e.g. flags) (..., nel_old, nq) taken from the nearest old point."""
+    """Quadrature data (..., nel_old, nq) of any dtype (flags) from the nearest old point."""
     q = np.asarray(q)
     xo = quadrature_points(old_basis)
     xn = np.asarray(new_basis.global_coordinates())
@@ -497,7 +509,7 @@ def transfer_quadrature_nearest(old_basis, new_basis, q):
 
 
 def integrate_r(basis, f):
-    """int f r dA (2 pi dropped) of quadrature data f (nel, nq) or a dof vector of a scalar basis."""
+    """int f r dA (2 pi dropped) of quadrature data f (nel, nq) or a scalar basis's dof vector."""
     f = np.asarray(f, float)
     dx = np.asarray(basis.dx)
     if f.shape != dx.shape:
@@ -506,7 +518,7 @@ def integrate_r(basis, f):
 
 
 def conserved_remap_check(old_basis, old_field, new_basis, new_field) -> dict:
-    """int f r dA of a scalar field on the old and the new mesh, their difference and relative difference."""
+    """int f r dA of a scalar field on the old and the new mesh, and their (relative) difference."""
     a = integrate_r(old_basis, old_field)
     b = integrate_r(new_basis, new_field)
     scale = max(abs(a), abs(b), np.finfo(float).tiny)

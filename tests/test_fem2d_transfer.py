@@ -351,6 +351,9 @@ def test_bounded_quadrature_data_stays_bounded(annulus_pair, method):
     for k in range(3):
         assert out[k].min() >= q[k].min() and out[k].max() <= q[k].max()
     assert np.ptp(out[1]) > 1.5                                    # not smeared to nothing
+    raw = transfer_quadrature(ua, ub, q, method=method, clip=False)   # no round-off guard
+    assert raw.min() >= -1 - 1e-13 and raw.max() <= 1 + 1e-13
+    assert np.abs(raw - out).max() < 1e-13
 
 
 def test_lumped_transfer_is_a_convex_combination_and_conserves_on_the_old_mesh(annulus_pair):
