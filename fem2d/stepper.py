@@ -225,6 +225,8 @@ class Simulation:
             rd, zd = pat.pieces[name]
             V = volume_functional(X[rd], X[zd], order=1)[0]
             st.p1, st.V1, st.V1_0 = float(p1_0), V, V
+        if velocity is not None and su.dynamic:
+            st.v = self._divergence_free(st)       # the interpolated field, made incompressible
         st.work = dict(gas=0.0, ambient=0.0, plastic=0.0)
         st.work0 = self._potentials(st)
         st.rdev = self._evaluate(st, np.concatenate([np.zeros(ub.N), p, [st.p1] if su.gas else []]), 1.0,
