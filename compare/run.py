@@ -17,6 +17,7 @@ def code_version() -> dict:
 
 
 def fem2d_available() -> bool:
+    """fem2d needs the extra `fem` (scikit-fem, scipy, meshio)."""
     try:
         import fem2d
     except ImportError:
@@ -33,19 +34,39 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=
     if want_fem and not fem2d_available():
         if only == "fem2d":
             from .cli import UsageError
-            raise UsageError("compare run --only fem2d: the finite-element reference (fem2d) is not "
-                             "available yet; use --only radial")
-        echo("note: the finite-element reference (fem2d) is not available yet: running the radial model only")
+            raise UsageError("compare run --only fem2d: the finite-element reference needs the extra 'fem' "
+                             "(pip install '.[fem]'); use --only radial without it")
+        echo("note: the finite-element reference is not installed (pip install '.[fem]'): "
+             "running the radial model only")
         want_fem = False
+    results = {}
     if want_radial:
         r = radial.solve(scene, cells=cells)
         echo(r.summary())
         metrics["radial"] = r.metrics()
+        results["radial"] = r
+    if want_fem:
+        import fem2d
+        f = fem2d.solve(scene, resolution=resolution)
+        echo(f.summary())
+        metrics["fem2d"] = f.metrics()
+        results["fem2d"] = f
     obs = scene["observed.crater_radius"]
-    if obs is not None and "radial" in metrics:
+    if obs is not None:
         metrics["observed"] = {"crater_radius": obs}
-        metrics.setdefault("comparison", {})["radial_vs_observed_rel_diff"] = \
-            metrics["radial"]["crater_radius"] / obs - 1.0 if obs > 0 else None
+    comp = {}
+    for name in ("radial", "fem2d"):
+        if name in metrics and obs:
+            comp[f"{name}_vs_observed_rel_diff"] = metrics[name]["crater_radius_final"] / obs - 1.0
+    if "radial" in results and "fem2d" in results:
+        fr, rr = results["fem2d"], results["radial"]
+        comp["crater_radius_rel_diff"] = rr.crater_radius / fr.crater_radius - 1.0 if fr.crater_radius > 0 else None
+        comp["crater_radius_final_rel_diff"] = (rr.crater_radius_final / fr.crater_radius_final - 1.0
+                                                if fr.crater_radius_final > 0 else None)
+        comp["breakdown_time_rel_diff"] = rr.breakdown_time / fr.breakdown_time - 1.0
+        comp["speedup"] = fr.wall_time / max(rr.wall_time, 1e-12)
+    if comp:
+        metrics["comparison"] = comp
     metrics["code_version"] = code_version()
     metrics["scene_file"] = scene.path
     metrics["resolved_scene"] = scene.to_dict()

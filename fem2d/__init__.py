@@ -4,8 +4,15 @@ Mixed Taylor-Hood (P2 displacement increment, P1 pressure) on isoparametric tria
 (r, z) half-plane, every form weighted by r with the hoop term; elastic-perfectly-plastic
 medium with sqrt(J2) <= c + k p and zero dilatancy (fem2d.material); implicit dynamics,
 updated Lagrangian, follower pressure loads and the adiabatic cavity gas (fem2d.stepper);
-structured meshes (fem2d.mesh); benchmarks against known answers (python -m fem2d.verify).
+structured meshes (fem2d.mesh) and remeshing with field transfer (fem2d.remesh,
+fem2d.transfer); the dome stage of a scene, to breakdown, and its crater (fem2d.solve);
+benchmarks against known answers (python -m fem2d.verify).
+
+    import fem2d
+    r = fem2d.solve("sand-404", resolution="coarse")
+    r.outcome, r.crater_radius, r.breakdown_time, r.volume_drift, r.dofs
 """
+from .dome import PRESETS, FemResult, solve
 from .stepper import Material, Setup, Simulation, StepFailed
 
-__all__ = ["Material", "Setup", "Simulation", "StepFailed"]
+__all__ = ["solve", "PRESETS", "FemResult", "Material", "Setup", "Simulation", "StepFailed"]

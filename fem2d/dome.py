@@ -38,13 +38,24 @@ from .stepper import Material, Setup, Simulation, StepFailed, dof_positions
 
 __all__ = ["PRESETS", "solve", "FemResult"]
 
-# mesh presets: lines reaching the surface, lines below, layers; each halves the last's size
+# mesh presets: lines reaching the surface, lines below, and the growth of the layers outwards
+# from square cells at the cavity; each preset halves every element of the last (the growth
+# ratio is the square root of the last's), and the number of layers follows from the domain
 PRESETS = {
-    "coarse": dict(n_up=24, n_down=8, n_r=14),
-    "medium": dict(n_up=48, n_down=16, n_r=28),
-    "fine": dict(n_up=96, n_down=32, n_r=56),
+    "coarse": dict(n_up=24, n_down=8, growth=1.44),
+    "medium": dict(n_up=48, n_down=16, growth=1.2),
+    "fine": dict(n_up=96, n_down=32, growth=1.2 ** 0.5),
 }
-FAR = 4.0            # far circle radius / H (benchmarks/fem2d_domain.py)
+FAR = 6.0            # far circle radius / H (benchmarks/fem2d_domain.py)
+CAVITY_MOTION = 4.0  # the cavity wall may move this many times the surface's motion limit
+
+
+def layers(H, a, Rf, n_up, growth):
+    """Layers from the cavity to the far circle: first layer the cavity arc of one line (the
+    lines reaching the surface span about 2/3 of the half circle), then geometric growth."""
+    h0 = a * (2.0 * math.pi / 3.0) / n_up
+    L = Rf - a
+    return int(math.ceil(math.log(1.0 + (L / h0) * (growth - 1.0)) / math.log(growth)))
 
 
 @dataclasses.dataclass
@@ -123,10 +134,11 @@ def scene_setup(scene):
 def scene_mesh(scene, resolution, far=FAR):
     v = scene.values
     H, a = v["charge.depth"], v["charge.cavity_radius"]
-    pr = PRESETS[resolution] if isinstance(resolution, str) else resolution
+    pr = dict(PRESETS[resolution] if isinstance(resolution, str) else resolution)
+    pr.setdefault("n_r", layers(H, a, far * H, pr["n_up"], pr["growth"]))
     spec = RayMeshSpec(H=H, a=a, Rf=far * H, n_theta_up=pr["n_up"], n_theta_down=pr["n_down"], n_r=pr["n_r"],
-                       max_growth=1.3)
-    return ray_mesh(spec), spec
+                       max_growth=pr["growth"] * 1.05)
+    return ray_mesh(spec), spec, pr
 
 
 def initial_velocity(scene, Rf):
@@ -195,17 +207,25 @@ def material_rays(st, H, rho, n_bins, theta_max):
     vq = sp_.vec_of(st.v)
     ang = np.arctan2(x0q[0], x0q[1] + H)
     edges = np.linspace(0.0, theta_max, n_bins + 1)
-    k = np.clip(np.searchsorted(edges, ang.ravel(), side="right") - 1, 0, n_bins - 1)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    # each quadrature point's mass is shared between the two nearest ray centres (linear
+    # weights), so that the rays' averages vary smoothly with their angle
+    f = np.clip(ang.ravel() / (theta_max / n_bins) - 0.5, 0.0, n_bins - 1.0)
+    k0 = np.minimum(np.floor(f).astype(np.int64), n_bins - 2)
+    w1 = f - k0
     inside = ang.ravel() < theta_max
-    m = mass_q.ravel()
+    m = mass_q.ravel() * inside
     out = {}
+    M = (np.bincount(k0, weights=m * (1 - w1), minlength=n_bins)
+         + np.bincount(k0 + 1, weights=m * w1, minlength=n_bins))
     for name, arr in (("x", xq[0]), ("z", xq[1]), ("u", vq[0]), ("w", vq[1])):
-        out[name] = np.bincount(k[inside], weights=(m * arr.ravel())[inside], minlength=n_bins)
-    M = np.bincount(k[inside], weights=m[inside], minlength=n_bins)
+        a = m * arr.ravel()
+        out[name] = (np.bincount(k0, weights=a * (1 - w1), minlength=n_bins)
+                     + np.bincount(k0 + 1, weights=a * w1, minlength=n_bins))
     Ms = np.where(M > 0, M, 1.0)
     rays = {name: out[name] / Ms for name in out}
     rays["mass"] = M
-    rays["angle"] = 0.5 * (edges[1:] + edges[:-1])
+    rays["angle"] = centres
     rays["edges"] = edges
     # the material points themselves (for the heap)
     rays["points"] = dict(angle=ang.ravel(), x=xq[0].ravel(), z=xq[1].ravel(), u=vq[0].ravel(),
@@ -257,7 +277,7 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     rho = v["medium.density"]
     setup, p1_0 = scene_setup(scene)
     setup.damping = damping
-    rm, spec = scene_mesh(scene, resolution, far)
+    rm, spec, preset = scene_mesh(scene, resolution, far)
     mesh = rm.quadratic()
     sim = Simulation(mesh, setup, velocity=initial_velocity(scene, spec.Rf))
     rise_break = v["model.breakdown_rise"] * H
@@ -299,9 +319,9 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     # the acceleration of the gas on the roof, a0 ~ p1 / (rho (H - r1))
     h_min = _surface_size(sim.state)
     a0 = p1_0 / (rho * (H - v["charge.cavity_radius"]))
-    vmax0 = _surface_speed(sim.state)
     d = motion * h_min
-    dt = 2 * d / (vmax0 + math.sqrt(vmax0 ** 2 + 2 * a0 * d) + 1e-300)
+    dt = 2 * d / (math.sqrt(2 * a0 * d) + 1e-300)
+    dt = min(dt, CAVITY_MOTION * motion * _boundary_time(sim.state, ("cavity",)))
     outcome = None
     steps = 0
     remeshes = 0
@@ -364,18 +384,18 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
         if w_new <= 0.0 and steps > 2:
             outcome = "camouflet"
             break
-        # the next step: the surface moves at most `motion` of its smallest element
-        vs = _surface_speed(stn)
-        h_min = _surface_size(stn)
-        lim = motion * h_min / max(vs, 1e-300)
-        grow = 1.25 if info["iterations"] <= 6 else (1.0 if info["iterations"] <= 10 else 0.7)
+        # the next step: no node of the ground surface moves more than `motion` of the length
+        # of its edges, nor a node of the cavity wall more than CAVITY_MOTION x that
+        # (benchmarks/fem2d_timestep.py)
+        lim = motion * min(_boundary_time(stn, ("surface",)), CAVITY_MOTION * _boundary_time(stn, ("cavity",)))
+        grow = 1.25 if info["iterations"] <= 10 else (1.0 if info["iterations"] <= 15 else 0.7)
         dt = min(lim, grow * dt_step if hit is None else max(dt, dt_step))
         # a new mesh when the elements' quality drops below the bounds and well below what a
         # fresh mesh of the current domain had
         ang, ratio = mesh_quality(stn)
         if (ang < remesh_angle and ang < 0.7 * fresh[0]) or (ratio < remesh_ratio and ratio < 0.7 * fresh[1]):
             try:
-                sim = _remesh(sim, scene, spec, resolution)
+                sim = _remesh(sim, spec, preset)
                 fresh = mesh_quality(sim.state)
                 remeshes += 1
             except Exception as e:                      # keep going on the old mesh, say so
@@ -402,6 +422,21 @@ def _surface_speed(st):
     d = ub.get_dofs("surface")
     rd, zd = d.all("u^1"), d.all("u^2")
     return float(np.max(np.hypot(st.v[rd], st.v[zd])))
+
+
+def _boundary_time(st, names=("surface", "cavity")):
+    """min over the edges of these boundaries of length / speed of its end nodes."""
+    m = st.space.mesh
+    ub = st.space.ub
+    out = np.inf
+    for name in names:
+        f = m.boundaries[name]
+        e = m.facets[:, f]
+        L = np.hypot(*(m.doflocs[:, e[1]] - m.doflocs[:, e[0]]))
+        nd = ub.nodal_dofs
+        sp = np.maximum(np.hypot(st.v[nd[0, e[0]]], st.v[nd[1, e[0]]]), np.hypot(st.v[nd[0, e[1]]], st.v[nd[1, e[1]]]))
+        out = min(out, float(np.min(L / np.maximum(sp, 1e-300))))
+    return out
 
 
 def _surface_size(st):
@@ -432,9 +467,9 @@ def _frame(st):
                 tau=np.sqrt(s2 / 2).mean(axis=1), gp=st.gp.mean(axis=1), yielding=st.yielding.mean(axis=1))
 
 
-def _remesh(sim, scene, spec, resolution):
+def _remesh(sim, spec, preset):
     from .remesh import remesh
-    return remesh(sim, spec, PRESETS[resolution] if isinstance(resolution, str) else resolution)
+    return remesh(sim, spec, preset)
 
 
 def _finish(scene, sim, prev, outcome, rise_break, hist, profiles, frames, notes, resolution, steps, remeshes,

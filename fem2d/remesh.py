@@ -53,5 +53,5 @@ def remesh(sim, spec, preset, n_rays=720):
     outer[i_corner] = Rf
     rm = ray_mesh_from_curves(c, th, inner, outer, preset["n_r"], i_corner=i_corner,
                               n_theta_up=preset["n_up"], n_theta_down=preset["n_down"], far_radius=Rf,
-                              max_growth=1.3)
+                              max_growth=spec.max_growth)
     return sim.remeshed(rm.quadratic())

@@ -68,7 +68,7 @@ class Setup:
     vol_tol: float = 1e-12                   # |int (J - 1)| / volume
     max_iter: int = 25
     reuse_factor: bool = True                # modified Newton: keep the factorised tangent
-    reuse_rate: float = 0.25                 # ... while the residual falls by this factor an iteration
+    reuse_rate: float = 0.5                  # ... while the residual falls by this factor an iteration
     solver: str = "auto"                     # "superlu", "pardiso" or "auto" (pardiso if installed)
 
 
@@ -311,8 +311,8 @@ class Simulation:
         hist = []
         hist_lam = []
         lin_time = 0.0
-        if dt != self._last_dt:
-            self.linear.lu = None        # the tangent carries 1 / dt^2: a new step size needs a new one
+        # the kept factorisation survives a change of dt (the tangent's 1 / dt^2 term): the
+        # convergence rate decides when it is too far off
         self._last_dt = dt
 
         def converged(res):
@@ -333,9 +333,7 @@ class Simulation:
                 break
             tl = _time.perf_counter()
             if fresh:
-                if "K" not in ev:
-                    ev = self._evaluate(st, x, dt, tangent=True)
-                lin.factor(ev["K"])
+                lin.factor(ev["K"] if "K" in ev else ev["tangent"]())
                 nfact += 1
             dx = np.zeros_like(x)
             dx[free] = lin.solve(-ev["R"][free])
@@ -476,7 +474,21 @@ class Simulation:
                np.abs(R_p).sum() / sp_.volume(), abs(R[-1]) if su.gas else 0.0)
         ev = dict(m=m, J=J, W=W, R=R, res=res, r_new=r_new)
         if not tangent:
+            ev["tangent"] = lambda: self._tangent(st, dt, th, m, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1,
+                                                  Me if su.dynamic else None)
             return ev
+        ev["K"] = self._tangent(st, dt, th, m, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1,
+                                Me if su.dynamic else None)
+        return ev
+
+    def _tangent(self, st, dt, th, m, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1, Me):
+        """The tangent of _evaluate's residual at the same unknowns (from its intermediates)."""
+        su = self.setup
+        sp_, pat = st.space, st.pattern
+        w = sp_.w
+        hess = self._loads(st, du, st.t + dt, p1, hessians=True)[1]
+        if su.dynamic:
+            cm = 1.0 / (th * dt * dt)
         # deviatoric part (weight theta) and pressure part (weight 1) of the tangent
         A_s = np.einsum("abeq,bceq,cdeq->adeq", dPds, m["D"], m["E"], optimize=True) + dPdg_s
         A = th * A_s + dPdg_p
@@ -492,8 +504,7 @@ class Simulation:
             V = W[name]
             dWf = np.concatenate([dWcav[0], dWcav[1]]).ravel()
             parts += [-th * dWf, (gam * (st.V1_0 / V) ** gam / V) * dWf, [1.0 / p10]]
-        ev["K"] = pat.matrix(parts)
-        return ev
+        return pat.matrix(parts)
 
     def remeshed(self, mesh):
         """This simulation carried onto a new mesh of the current domain: velocity, pressure and
@@ -508,8 +519,14 @@ class Simulation:
         v = tr.transfer_nodal(old.space.ub, space.ub, old.v, locator=loc)
         X0 = tr.transfer_nodal(old.space.ub, space.ub, old.X0, locator=loc)
         p = tr.transfer_nodal(old.space.pb, space.pb, old.p, locator=loc)
-        qt = tr.QuadratureTransfer(old.space.ub, space.ub)
+        # the stress deviator by the limited linear fit (second order; the lumped projection
+        # smooths it and loses its elastic energy at every remesh), then back onto the yield
+        # surface of the carried pressure wherever the fit left it outside
+        qt = tr.QuadratureTransfer(old.space.ub, space.ub, method="linear", locator=loc)
         s = np.array([qt(old.s[i]) for i in range(4)])
+        tau_y = np.maximum(su.material.cohesion + su.material.friction * space.p_of(p), 0.0)
+        tau = np.sqrt(np.einsum("ieq,ieq->eq", s, s) / 2.0)
+        s = s * np.where(tau > tau_y, tau_y / np.where(tau > 0, tau, 1.0), 1.0)
         gp = qt(old.gp)
         yielding = tr.transfer_quadrature_nearest(old.space.ub, space.ub, old.yielding.astype(float)) > 0.5
         new_sim = Simulation.__new__(Simulation)

@@ -1,0 +1,54 @@
+"""The finite-element dome stage of a whole scene, at the coarse preset."""
+import math
+
+import numpy as np
+import pytest
+
+import fem2d
+
+
+@pytest.fixture(scope="module")
+def sand():
+    return fem2d.solve("sand-404", resolution="coarse", progress=False)
+
+
+def test_sand_reaches_breakdown_with_a_crater(sand):
+    r = sand
+    H = r.scene["charge.depth"]
+    assert r.outcome == "ejection"
+    assert r.apex_rise == pytest.approx(0.5 * H, rel=1e-9)
+    assert 0 < r.crater_radius < 5 * H and math.isfinite(r.crater_radius_final)
+    assert r.breakdown_time > 0 and r.apex_velocity > 0
+
+
+def test_sand_volume_and_energy(sand):
+    assert abs(sand.volume_drift) < 1e-4
+    assert sand.energy_error < 0.02
+    h = sand.history
+    assert np.all(np.abs(np.diff(h["volume"])) / h["volume"][0] < 1e-6)
+
+
+def test_sand_observables(sand):
+    labels = [p.label for p in sand.profiles]
+    assert labels == ["H/6", "H/3", "H/2"]
+    H = sand.scene["charge.depth"]
+    for p, f in zip(sand.profiles, (1 / 6, 1 / 3, 1 / 2)):
+        assert p.z[0] == pytest.approx(f * H, rel=1e-6)
+    assert sand.heap_h is not None and np.all(sand.heap_h >= 0)
+    assert sand.ejected_mass > 0
+    m = sand.metrics()
+    for k in ("outcome", "crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity", "dofs",
+              "volume_drift", "wall_time"):
+        assert k in m
+
+
+def test_bad_resolution_is_refused():
+    with pytest.raises(ValueError, match="coarse, medium, fine"):
+        fem2d.solve("sand-404", resolution="ultra")
+
+
+@pytest.mark.slow
+def test_schooner_coarse():
+    r = fem2d.solve("schooner", resolution="coarse", progress=False)
+    assert r.outcome == "ejection" and r.crater_radius > 0
+    assert abs(r.volume_drift) < 1e-4 and r.energy_error < 0.02
