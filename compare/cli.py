@@ -41,6 +41,16 @@ def _cells(text: str) -> int:
     return n
 
 
+def _revolve(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--revolve {text!r}: it must be an integer from 0 to 360") from None
+    if not 0 <= n <= 360:
+        raise argparse.ArgumentTypeError(f"--revolve {n}: it must be an integer from 0 to 360")
+    return n
+
+
 def _choice(options):
     def f(text):
         if text in options:
@@ -65,6 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fem2d mesh preset (default: coarse)")
     r.add_argument("--cells", type=_cells, default=200, help="radial model: cells in theta (default 200)")
     r.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>/)")
+    r.add_argument("--revolve", type=_revolve, default=0,
+                   help="write the radial model's VTK revolved into 3D with this many sectors (default 0: planar)")
     return p
 
 
@@ -81,7 +93,7 @@ def cmd_run(args) -> int:
     scene = load_scene(args.scene)
     out = args.out if args.out is not None else Path("runs") / scene.name
     run_scene(scene, out=out, only=args.only, cells=args.cells,
-              resolution=args.resolution or "coarse")
+              resolution=args.resolution or "coarse", revolve=args.revolve)
     return 0
 
 

@@ -1,12 +1,27 @@
-"""`compare run`: run a scene with the models asked for and write metrics.json (the contract)."""
+"""`compare run`: both models on one scene, matched one to one; metrics.json (the contract),
+report.md with its figures, VTK series for ParaView and the resolved scene.
+
+Everything is written into a fresh folder beside the output folder and moved into place when
+the run is complete, so a failed or interrupted run never leaves a half-written output folder
+(the previous one, if any, stays as it was).
+"""
 from __future__ import annotations
 
+import math
+import os
 import platform
+import shutil
+import tempfile
+import time as _time
 from pathlib import Path
+
+import numpy as np
 
 import radial
 
 from .outputs import atomic_write_text, write_json
+
+N_FRAMES = 12
 
 
 def code_version() -> dict:
@@ -25,52 +40,162 @@ def fem2d_available() -> bool:
     return callable(getattr(fem2d, "solve", None))
 
 
-def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=print) -> dict:
-    """Run the models on a scene, print a summary, write metrics.json and the resolved scene."""
+def final_surface(res, H, friction, n=200):
+    """The ground after the crater forms: the slumped cone of radius R_final (its volume that of
+    the intermediate cone) and the heap beyond; (x, z)."""
+    Rf = res.crater_radius_final
+    xs_in = np.linspace(0.0, Rf, n // 2) if Rf > 0 else np.zeros(0)
+    if Rf > 0:
+        D = H ** 3 * math.tan(res.theta_plus) ** 2 / Rf ** 2 if res.slope_corrected else H
+        z_in = -D * (1.0 - xs_in / Rf)
+    else:
+        z_in = np.zeros(0)
+    if res.heap_x is not None:
+        out = res.heap_x > Rf
+        xs_out, z_out = res.heap_x[out], res.heap_h[out]
+    else:
+        xs_out = np.linspace(Rf, 3 * max(Rf, H), n // 2)
+        z_out = np.zeros_like(xs_out)
+    return np.concatenate([xs_in, xs_out]), np.concatenate([z_in, z_out])
+
+
+def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=print, revolve=0) -> dict:
+    """Run the models on a scene, print the summaries, write the outputs; returns metrics."""
+    from .cli import UsageError
     out = Path(out)
-    metrics = {"scene": scene.name}
     want_radial = only in (None, "radial")
     want_fem = only in (None, "fem2d")
     if want_fem and not fem2d_available():
         if only == "fem2d":
-            from .cli import UsageError
             raise UsageError("compare run --only fem2d: the finite-element reference needs the extra 'fem' "
                              "(pip install '.[fem]'); use --only radial without it")
         echo("note: the finite-element reference is not installed (pip install '.[fem]'): "
              "running the radial model only")
         want_fem = False
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.part-", dir=out.parent))
+    try:
+        metrics = _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve)
+        _swap(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    echo(f"wrote {out}/: " + ", ".join(sorted(p.name for p in out.iterdir() if p.suffix != ".vtu"))
+         + f" and {sum(1 for p in out.iterdir() if p.suffix == '.vtu')} .vtu files")
+    return metrics
+
+
+def _swap(tmp: Path, out: Path):
+    """Put the finished folder tmp in place of out."""
+    if out.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+        os.rmdir(old)
+        os.replace(out, old)
+        os.replace(tmp, out)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, out)
+
+
+def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
+    from . import figures as figs
+    from .match import compare_results, glasstone_radius
+    from .report import render
+    from .vtk import write_fem_series, write_profile, write_radial_series
+    v = scene.values
+    H = v["charge.depth"]
+    metrics = {"scene": scene.name}
     results = {}
+    notes = []
+    # the radial model first (fast): its breakdown time sets the common output times
+    radial.solve(scene, cells=cells)                     # loads the compiled kernel
+    probe = radial.solve(scene, cells=cells)
+    tb = probe.breakdown_time
+    profile_times = [round(f * tb, 12) for f in (0.25, 0.5, 0.75)]
+    frame_times = list(np.linspace(0.0, tb, N_FRAMES))
     if want_radial:
-        r = radial.solve(scene, cells=cells)
+        t0 = _time.perf_counter()
+        r = radial.solve(scene, cells=cells, history=True, profiles=True, profile_times=profile_times,
+                         frame_times=frame_times, heap=True)
+        r.wall_time = probe.wall_time            # the speed of the plain solve, outputs aside
         echo(r.summary())
         metrics["radial"] = r.metrics()
         results["radial"] = r
+        for t, st in r.frames:
+            st["p1"] = float(np.interp(t, r.history["time"], r.history["cavity_pressure"]))
+            st["p2"] = v["ambient.pressure"]
     if want_fem:
         import fem2d
-        f = fem2d.solve(scene, resolution=resolution)
+        f = fem2d.solve(scene, resolution=resolution, profile_times=profile_times,
+                        frame_times=list(np.linspace(0.0, 1.5 * tb, N_FRAMES)))
         echo(f.summary())
         metrics["fem2d"] = f.metrics()
         results["fem2d"] = f
-    obs = scene["observed.crater_radius"]
+        notes += [f"fem2d: {n}" for n in f.notes]
+    if want_radial:
+        notes += [f"radial: {n}" for n in results["radial"].notes]
+    obs = v["observed.crater_radius"]
     if obs is not None:
-        metrics["observed"] = {"crater_radius": obs}
+        metrics["observed"] = {k.split(".", 1)[1]: v[k] for k in v if k.startswith("observed.") and v[k] is not None}
     comp = {}
+    pairs = []
     for name in ("radial", "fem2d"):
         if name in metrics and obs:
             comp[f"{name}_vs_observed_rel_diff"] = metrics[name]["crater_radius_final"] / obs - 1.0
+    curve = v.get("medium.glasstone_curve")
+    gl = glasstone_radius(curve, v["charge.energy"], H) if curve else None
+    if gl is not None:
+        comp["glasstone_radius"] = gl
     if "radial" in results and "fem2d" in results:
-        fr, rr = results["fem2d"], results["radial"]
-        comp["crater_radius_rel_diff"] = rr.crater_radius / fr.crater_radius - 1.0 if fr.crater_radius > 0 else None
-        comp["crater_radius_final_rel_diff"] = (rr.crater_radius_final / fr.crater_radius_final - 1.0
-                                                if fr.crater_radius_final > 0 else None)
-        comp["breakdown_time_rel_diff"] = rr.breakdown_time / fr.breakdown_time - 1.0
-        comp["speedup"] = fr.wall_time / max(rr.wall_time, 1e-12)
+        c, pairs = compare_results(results["radial"], results["fem2d"], scene)
+        comp.update(c)
     if comp:
         metrics["comparison"] = comp
     metrics["code_version"] = code_version()
     metrics["scene_file"] = scene.path
     metrics["resolved_scene"] = scene.to_dict()
-    write_json(out / "metrics.json", metrics)
-    atomic_write_text(out / "scene.toml", scene.to_toml())
-    echo(f"wrote {out / 'metrics.json'}")
+    # -- figures ---------------------------------------------------------------------------
+    rr, ff = results.get("radial"), results.get("fem2d")
+    title = f"{scene.name}: {scene.title}"
+    fig = {}
+    if pairs:
+        fig["profiles"] = (figs.profiles(pairs, H, tmp / "profiles.png", title).name,
+                           "Dome profiles of both models at apex rises H/6, H/3, H/2 over the initial ground")
+    fig["histories"] = (figs.histories(rr, ff, H, tmp / "histories.png", title).name,
+                        "Apex rise and apex velocity against time")
+    fig["pressure"] = (figs.pressure(rr, ff, tmp / "pressure.png", title).name, "Cavity pressure against time")
+    bars = []
+    for res, col, name in ((rr, figs.RAD, "radial"), (ff, figs.FEM, "fem2d")):
+        if res is not None:
+            bars += [(f"{name} R+", res.crater_radius, col), (f"{name} final", res.crater_radius_final, col)]
+    if obs:
+        bars.append(("observed", obs, figs.OBS))
+    if gl is not None:
+        bars.append((f"Glasstone ({curve})", gl, "#7f7f7f"))
+    fig["craters"] = (figs.craters(bars, tmp / "craters.png", title).name, "Crater radii")
+    D_ref = v["observed.crater_depth"]
+    fig["heap"] = (figs.heap(rr, ff, obs or (rr or ff).crater_radius_final, D_ref, tmp / "heap.png", title).name,
+                   "Ejecta heap thickness against distance, with the empirical law 0.9 D (R/r)^3.86 beyond 1.8 R "
+                   "(observed R and D where the scene has them)")
+    if ff is not None and ff.breakdown_fields is not None:
+        p, how = figs.fem_field(ff, tmp / "fem2d_breakdown.png", f"{scene.name}: fem2d at breakdown", H)
+        fig["fem_field"] = (p.name, f"The finite-element medium at breakdown, coloured by the accumulated plastic "
+                                    f"shear strain ({how})")
+    # -- VTK -------------------------------------------------------------------------------
+    if rr is not None:
+        write_radial_series(rr.theta, rr.frames, H, tmp, "radial", revolve=revolve)
+        x, z = final_surface(rr, H, v["medium.friction"])
+        write_profile(tmp / "radial_crater.vtu", x, z, {"height": z})
+    if ff is not None:
+        frames = list(ff.frames)
+        if ff.breakdown_fields is not None:
+            frames.append(ff.breakdown_fields)
+        frames.sort(key=lambda fr: fr["time"])
+        write_fem_series(frames, tmp, "fem2d")
+        x, z = final_surface(ff, H, v["medium.friction"])
+        write_profile(tmp / "fem2d_crater.vtu", x, z, {"height": z})
+    # -- metrics, report, scene ----------------------------------------------------------------
+    write_json(tmp / "metrics.json", metrics)
+    atomic_write_text(tmp / "report.md", render(metrics, fig, notes))
+    atomic_write_text(tmp / "scene.toml", f"# resolved scene, ejecta {radial.__version__}\n" + scene.to_toml())
     return metrics

@@ -40,6 +40,7 @@ class Key:
     high: float | None = None
     low_open: bool = False         # True: value must be > low (else >= low)
     high_open: bool = False        # True: value must be < high (else <= high)
+    choices: tuple = ()            # for strings: the allowed values (empty: any)
 
     @property
     def dotted(self) -> str:
@@ -47,7 +48,7 @@ class Key:
 
     def allowed(self) -> str:
         if self.kind == "str":
-            return "a string"
+            return ("one of " + ", ".join(repr(c) for c in self.choices)) if self.choices else "a string"
         parts = []
         if self.low is not None:
             parts.append(f"{'>' if self.low_open else '>='} {self.low:g}")
@@ -85,6 +86,8 @@ SCHEMA: tuple[Key, ...] = (
     Key("medium", "friction", _F, "1", "k, friction coefficient in tau* = c + k p", low=0.0, high=10.0),
     Key("medium", "heap_density", _F, "kg/m^3", "rho1, bulk density of the ejecta heap (defaults to density)",
         optional=True, low=0.0, low_open=True),
+    Key("medium", "glasstone_curve", "str", "", "which empirical crater curve of Glasstone & Dolan Fig. 6.72 "
+        "applies (for the report)", optional=True, choices=("dry soil", "dry hard rock", "wet soil")),
     # -- ambient -----------------------------------------------------------------------
     Key("ambient", "pressure", _F, "Pa", "p2, pressure above the ground surface", default=101325.0, low=0.0),
     Key("ambient", "gravity", _F, "m/s^2", "g, acceleration of gravity", default=9.81, low=0.0),
@@ -270,6 +273,10 @@ def _check_value(path: str, key: Key, v):
     if key.kind == "str":
         if not isinstance(v, str):
             raise SceneError(f"{path}: key '{d}' = {v!r} has the wrong type; it must be {key.allowed()}.")
+        if key.choices and v not in key.choices:
+            close = difflib.get_close_matches(v, key.choices, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise SceneError(f"{path}: key '{d}' = {v!r}{hint}: it must be {key.allowed()}.")
         if key.name == "name" and (not v or any(ch in v for ch in "/\\ \t")):
             raise SceneError(f"{path}: key 'name' = {v!r}: it must be a non-empty string without "
                              "spaces or slashes (it names the output folder).")

@@ -25,7 +25,11 @@ def test_sand_volume_and_energy(sand):
     assert abs(sand.volume_drift) < 1e-4
     assert sand.energy_error < 0.02
     h = sand.history
-    assert np.all(np.abs(np.diff(h["volume"])) / h["volume"][0] < 1e-6)
+    # the Lagrangian steps keep the volume to round-off; only a remesh (new boundary nodes on the
+    # old curved boundary) may change it, and then by less than the whole-run bound
+    jump = np.abs(np.diff(h["volume"])) / h["volume"][0]
+    assert np.count_nonzero(jump > 1e-9) <= sand.remeshes
+    assert np.all(jump < 1e-4)
 
 
 def test_sand_observables(sand):

@@ -1,0 +1,186 @@
+"""The report's figures (matplotlib, Agg; pyvista off screen for the FEM field)."""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .match import empirical_ejecta
+
+__all__ = ["profiles", "histories", "pressure", "craters", "heap", "fem_field", "save"]
+
+RAD, FEM, OBS = "#1f77b4", "#d62728", "#2ca02c"
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def save(fig, path):
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.part.png")
+    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    os.replace(tmp, path)
+    _plt().close(fig)
+    return path
+
+
+def profiles(pairs, H, path, title):
+    """Dome profiles of both models at the matched apex rises over the initial ground."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    styles = ["-", "--", ":"]
+    xmax = 0.0
+    for k, p in enumerate([q for q in pairs if q["label"].startswith("H/")]):
+        ls = styles[k % 3]
+        for key, col, name in (("radial", RAD, "radial"), ("fem2d", FEM, "fem2d")):
+            pr = p[key]
+            o = np.argsort(pr.x)
+            ax.plot(np.asarray(pr.x)[o] / H, np.asarray(pr.z)[o] / H, ls, color=col,
+                    label=f"{name}, rise {p['label']} (t = {pr.time * 1e3:.3g} ms)" if pr.time < 0.1 else
+                    f"{name}, rise {p['label']} (t = {pr.time:.3g} s)")
+        xmax = max(xmax, p["extent"])
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.text(0.02, 0.01, "initial ground", transform=ax.get_yaxis_transform(), fontsize=8)
+    ax.set_xlim(0, max(1.2 * xmax / H, 1.0))
+    ax.set_xlabel("distance from the axis x / H")
+    ax.set_ylabel("surface height z / H")
+    ax.set_title(title)
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(alpha=0.3)
+    return save(fig, path)
+
+
+def histories(rad, fem, H, path, title):
+    """Apex rise and apex velocity against time, both models."""
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
+    for r, col, name in ((rad, RAD, "radial"), (fem, FEM, "fem2d")):
+        if r is None or r.history is None:
+            continue
+        h = r.history
+        ax[0].plot(h["time"], np.asarray(h["apex_rise"]) / H, color=col, label=name)
+        ax[1].plot(h["time"], h["apex_velocity"], color=col, label=name)
+        for a in ax:
+            a.axvline(r.breakdown_time, color=col, ls=":", lw=0.8)
+    ax[0].set_ylabel("apex rise / H")
+    ax[1].set_ylabel("apex velocity [m/s]")
+    for a in ax:
+        a.set_xlabel("time [s]")
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.suptitle(title + " (dotted: breakdown)", fontsize=10)
+    return save(fig, path)
+
+
+def _log_axes(fig, ax, xlabel, ylabel, title, path):
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=10)
+    return save(fig, path)
+
+
+def pressure(rad, fem, path, title):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    for r, col, name in ((rad, RAD, "radial"), (fem, FEM, "fem2d")):
+        if r is None or r.history is None:
+            continue
+        ax.plot(r.history["time"], np.asarray(r.history["cavity_pressure"]) / 1e3, color=col, label=name)
+    return _log_axes(fig, ax, "time [s]", "cavity pressure [kPa]", title, path)
+
+
+def craters(entries, path, title):
+    """Bars of crater radii: entries of (label, value [m], colour)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    labels = [e[0] for e in entries]
+    vals = [e[1] for e in entries]
+    ax.bar(range(len(vals)), vals, color=[e[2] for e in entries])
+    for i, v in enumerate(vals):
+        ax.text(i, v, f"{v:.3g}", ha="center", va="bottom", fontsize=8)
+    ax.set_xticks(range(len(vals)))
+    ax.set_xticklabels(labels, rotation=20, ha="right", fontsize=8)
+    ax.set_ylabel("crater radius [m]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, axis="y")
+    return save(fig, path)
+
+
+def heap(rad, fem, R_ref, D_ref, path, title):
+    """Heap thickness against distance, both models, with the empirical ejecta law."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    top = 0.0
+    for r, col, name in ((rad, RAD, "radial"), (fem, FEM, "fem2d")):
+        if r is None or r.heap_x is None:
+            continue
+        ax.plot(r.heap_x, r.heap_h, color=col, label=name)
+        top = max(top, float(r.heap_x[-1]))
+    if R_ref and D_ref:
+        xs = np.linspace(1.8 * R_ref, max(top, 4 * R_ref), 200)
+        ax.plot(xs, empirical_ejecta(xs, R_ref, D_ref), color=OBS, ls="--",
+                label=f"0.9 D (R/r)^3.86 (R = {R_ref:.3g} m, D = {D_ref:.3g} m)")
+    return _log_axes(fig, ax, "distance from the epicentre [m]", "heap thickness [m]", title, path)
+
+
+def fem_field(fem, path, title, H):
+    """The FEM medium at breakdown around the dome (r < 3 H, z > -2.5 H) coloured by the
+    plastic strain: pyvista off screen, or matplotlib where no OpenGL is at hand.
+    Returns (path, how)."""
+    fr = fem.breakdown_fields
+    try:
+        return _fem_field_pyvista(fr, path, title, H), "pyvista"
+    except Exception as e:       # no EGL / OSMesa on this machine
+        reason = f"{type(e).__name__}: {e}"
+    return _fem_field_mpl(fr, path, title, H), f"matplotlib (pyvista unavailable: {reason[:80]})"
+
+
+def _fem_field_pyvista(fr, path, title, H):
+    import pyvista as pv
+    import vtk
+    from .vtk import fem_frame_mesh
+    vtk.vtkObject.GlobalWarningDisplayOff()        # the X-server probe before EGL
+    pv.OFF_SCREEN = True
+    grid = pv.from_meshio(fem_frame_mesh(fr)).clip_box([3 * H, 1e9, -1e9, 1e9, -1, 1], invert=True)
+    grid = grid.clip_box([-1e9, 1e9, -1e9, -2.5 * H, -1, 1], invert=True)
+    p = pv.Plotter(off_screen=True, window_size=(1100, 700))
+    gp = np.asarray(grid.cell_data["plastic_strain"])
+    p.add_mesh(grid, scalars="plastic_strain", cmap="viridis", show_edges=True, edge_color="#444444",
+               line_width=0.3, clim=(0.0, float(np.percentile(gp, 99)) if gp.size else 1.0),
+               scalar_bar_args=dict(title="accumulated plastic shear strain"))
+    p.add_text(title, font_size=9)
+    p.view_xy()
+    p.reset_camera()
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.part.png")
+    p.screenshot(str(tmp))
+    p.close()
+    os.replace(tmp, path)
+    return path
+
+
+def _fem_field_mpl(fr, path, title, H):
+    plt = _plt()
+    from matplotlib.tri import Triangulation
+    dl = fr["doflocs"]
+    nv = dl.shape[1] - fr["ub_facet"].shape[1]
+    tri = Triangulation(dl[0, :nv], dl[1, :nv], fr["t"].T)
+    fig, ax = plt.subplots(figsize=(9, 5))
+    c = ax.tripcolor(tri, facecolors=fr["gp"], cmap="viridis")
+    fig.colorbar(c, ax=ax, label="accumulated plastic shear strain")
+    ax.set_aspect("equal")
+    ax.set_xlim(0, 3 * H)
+    ax.set_ylim(-2.5 * H, 0.8 * H)
+    ax.set_xlabel("r [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_title(title, fontsize=10)
+    return save(fig, path)

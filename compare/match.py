@@ -1,0 +1,113 @@
+"""Matching the two models one to one: dome profiles, crater radii, histories, heaps."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["profile_difference", "match_profiles", "history_l2", "compare_results", "glasstone_radius",
+           "empirical_ejecta"]
+
+
+def _sorted(x, z):
+    o = np.argsort(x)
+    return np.asarray(x, float)[o], np.asarray(z, float)[o]
+
+
+def profile_difference(pa, pb, H, n=400):
+    """Maximum and RMS difference of the surface height over the dome, divided by H.
+
+    The dome is where either surface stands above 1% of the larger apex rise, from the axis
+    out; both profiles are interpolated on n points there."""
+    xa, za = _sorted(pa.x, pa.z)
+    xb, zb = _sorted(pb.x, pb.z)
+    rise = max(float(np.max(za)), float(np.max(zb)), 1e-300)
+    top = 0.0
+    for x, z in ((xa, za), (xb, zb)):
+        up = np.flatnonzero(z > 0.01 * rise)
+        if up.size:
+            top = max(top, float(x[up.max()]))
+    top = min(top, float(xa[-1]), float(xb[-1])) if top > 0 else min(float(xa[-1]), float(xb[-1]))
+    xs = np.linspace(0.0, top, n)
+    d = np.interp(xs, xa, za) - np.interp(xs, xb, zb)
+    return dict(max_over_H=float(np.max(np.abs(d)) / H), rms_over_H=float(np.sqrt(np.mean(d * d)) / H),
+                extent=top)
+
+
+def match_profiles(radial_profiles, fem_profiles, H):
+    """Pairs of profiles with the same label (H/6, H/3, H/2, t=...) and their differences."""
+    fem = {p.label: p for p in fem_profiles}
+    out = []
+    for p in radial_profiles:
+        if p.label in fem:
+            q = fem[p.label]
+            out.append(dict(label=p.label, radial=p, fem2d=q, **profile_difference(p, q, H),
+                            time_radial=p.time, time_fem2d=q.time))
+    return out
+
+
+def history_l2(ta, ya, tb, yb):
+    """Relative L2 difference of two histories over their common time span (b the reference)."""
+    t0, t1 = max(ta[0], tb[0]), min(ta[-1], tb[-1])
+    if t1 <= t0:
+        return float("nan")
+    ts = np.linspace(t0, t1, 400)
+    a = np.interp(ts, ta, ya)
+    b = np.interp(ts, tb, yb)
+    return float(np.sqrt(np.mean((a - b) ** 2)) / max(np.sqrt(np.mean(b ** 2)), 1e-300))
+
+
+# Glasstone & Dolan (1977), Fig. 6.72a read by eye (../shared/data/cratering.md): 1 kt,
+# depth of burst [ft] -> apparent crater radius [ft]; radius and depth scale as W^0.3
+GLASSTONE = {
+    "dry soil": ([0, 20, 40, 60, 80, 100, 120, 140, 160, 200], [61, 120, 136, 143, 148, 153, 156, 158, 159, 157]),
+    "dry hard rock": ([0, 20, 40, 60, 80, 100, 110, 120, 140, 160, 170, 180, 186],
+                      [49, 95, 118, 133, 145, 150, 151, 149, 142, 127, 113, 80, 0]),
+    "wet soil": ([0, 40, 80, 120, 160, 200], [82, 155, 192, 208, 202, 193]),
+}
+FT = 0.3048
+KT = 4.184e12
+
+
+def glasstone_radius(curve, energy_J, depth_m):
+    """The apparent crater radius [m] of Glasstone's curve for a yield and depth, or None."""
+    if curve not in GLASSTONE or energy_J <= 0:
+        return None
+    W = energy_J / KT
+    s = W ** 0.3
+    d_ft = depth_m / FT / s
+    xs, ys = GLASSTONE[curve]
+    if d_ft > xs[-1]:
+        return None
+    return float(np.interp(d_ft, xs, ys)) * s * FT
+
+
+def empirical_ejecta(r, R, D):
+    """Ejecta thickness [m] beyond 1.8 R: 0.9 D (R/r)^3.86 (soil, Glasstone & Dolan; cratering.md)."""
+    r = np.asarray(r, float)
+    return np.where(r >= 1.8 * R, 0.9 * D * (R / np.maximum(r, 1e-300)) ** 3.86, np.nan)
+
+
+def compare_results(rad, fem, scene):
+    """The comparison block of metrics.json and the tables of the report."""
+    H = scene["charge.depth"]
+    out = {}
+    if fem.crater_radius > 0:
+        out["crater_radius_rel_diff"] = rad.crater_radius / fem.crater_radius - 1.0
+    if fem.crater_radius_final > 0:
+        out["crater_radius_final_rel_diff"] = rad.crater_radius_final / fem.crater_radius_final - 1.0
+    out["breakdown_time_rel_diff"] = rad.breakdown_time / fem.breakdown_time - 1.0
+    out["apex_velocity_rel_diff"] = rad.apex_velocity / fem.apex_velocity - 1.0 if fem.apex_velocity else None
+    pairs = match_profiles(rad.profiles, fem.profiles, H)
+    out["profiles"] = {p["label"]: dict(max_over_H=p["max_over_H"], rms_over_H=p["rms_over_H"],
+                                        time_radial=p["time_radial"], time_fem2d=p["time_fem2d"]) for p in pairs}
+    rises = [p for p in pairs if p["label"].startswith("H/")]
+    out["dome_profile_max_diff_over_H"] = max((p["max_over_H"] for p in rises), default=None)
+    out["dome_profile_rms_diff_over_H"] = max((p["rms_over_H"] for p in rises), default=None)
+    if rad.history is not None and fem.history is not None:
+        out["apex_velocity_history_rel_l2"] = history_l2(rad.history["time"], rad.history["apex_velocity"],
+                                                         fem.history["time"], fem.history["apex_velocity"])
+        out["apex_rise_history_rel_l2"] = history_l2(rad.history["time"], rad.history["apex_rise"],
+                                                     fem.history["time"], fem.history["apex_rise"])
+    out["speedup"] = fem.wall_time / max(rad.wall_time, 1e-12)
+    return out, pairs

@@ -1,0 +1,76 @@
+"""report.md: the tables of metrics.json and the figures, for one scene."""
+from __future__ import annotations
+
+__all__ = ["render", "fmt"]
+
+
+def fmt(x, digits=4):
+    """The one way a number is written in the report (tests compare it with metrics.json)."""
+    if x is None:
+        return "-"
+    if isinstance(x, str):
+        return x
+    return f"{x:.{digits}g}"
+
+
+def pct(x):
+    return "-" if x is None else f"{100 * x:+.2f}%"
+
+
+def render(metrics, figures, notes):
+    """metrics: the metrics.json dict; figures: {key: (file, caption)}; notes: lines."""
+    m = metrics
+    sc = m["resolved_scene"]
+    H = sc["charge"]["depth"]
+    L = [f"# {m['scene']}: radial model and finite-element reference", "",
+         f"{sc.get('title', '')}", "",
+         f"Depth of burial H = {fmt(H)} m; cavity radius r1 = {fmt(sc['charge']['cavity_radius'])} m. "
+         f"Code version {m['code_version']['ejecta']} (numpy {m['code_version']['numpy']}, "
+         f"numba {m['code_version']['numba']}); the resolved scene is `scene.toml` beside this file.", ""]
+    L += ["## Results", "", "| | radial | fem2d | observed |", "|---|---|---|---|"]
+    r, f = m.get("radial", {}), m.get("fem2d", {})
+    obs = m.get("observed", {})
+    rows = [("outcome", "outcome", None), ("R+ (intermediate crater radius) [m]", "crater_radius", "crater_radius"),
+            ("final crater radius [m]", "crater_radius_final", "crater_radius"),
+            ("breakdown time [s]", "breakdown_time", "breakdown_time"),
+            ("apex velocity at breakdown [m/s]", "apex_velocity", None),
+            ("wall time [s]", "wall_time", None)]
+    for label, key, okey in rows:
+        L.append(f"| {label} | {fmt(r.get(key))} | {fmt(f.get(key))} | {fmt(obs.get(okey)) if okey else '-'} |")
+    L.append(f"| resolution | {r.get('cells', '-')} cells | {f.get('resolution', '-')} ({f.get('dofs', '-')} DOFs) | |")
+    if f:
+        L += ["", f"fem2d run: {f.get('steps')} steps, {f.get('remeshes')} remeshes, volume drift "
+                  f"{fmt(f.get('volume_drift'), 2)}, energy budget closed to {fmt(f.get('energy_error'), 2)}."]
+    c = m.get("comparison", {})
+    if c:
+        L += ["", "## Comparison", "", "| quantity | value |", "|---|---|"]
+        for label, key, kind in (
+                ("R+: radial vs fem2d", "crater_radius_rel_diff", "pct"),
+                ("final radius: radial vs fem2d", "crater_radius_final_rel_diff", "pct"),
+                ("final radius: radial vs observed", "radial_vs_observed_rel_diff", "pct"),
+                ("final radius: fem2d vs observed", "fem2d_vs_observed_rel_diff", "pct"),
+                ("breakdown time: radial vs fem2d", "breakdown_time_rel_diff", "pct"),
+                ("apex velocity at breakdown: radial vs fem2d", "apex_velocity_rel_diff", "pct"),
+                ("apex velocity history, relative L2", "apex_velocity_history_rel_l2", "num"),
+                ("apex rise history, relative L2", "apex_rise_history_rel_l2", "num"),
+                ("dome profile, largest max difference / H (H/6, H/3, H/2)", "dome_profile_max_diff_over_H", "num"),
+                ("dome profile, largest RMS difference / H", "dome_profile_rms_diff_over_H", "num"),
+                ("speed-up (fem2d wall time / radial wall time)", "speedup", "num"),
+                ("Glasstone Fig. 6.72 radius [m]", "glasstone_radius", "num")):
+            if key in c:
+                L.append(f"| {label} | {pct(c[key]) if kind == 'pct' else fmt(c[key])} |")
+        prof = c.get("profiles", {})
+        if prof:
+            L += ["", "Dome profiles at equal apex rise and at equal times (difference of the surface "
+                      "height over the dome, divided by H):", "",
+                  "| matched at | max / H | RMS / H | t radial [s] | t fem2d [s] |", "|---|---|---|---|---|"]
+            for lab, d in prof.items():
+                L.append(f"| {lab} | {fmt(d['max_over_H'])} | {fmt(d['rms_over_H'])} | {fmt(d['time_radial'])} | "
+                         f"{fmt(d['time_fem2d'])} |")
+    if figures:
+        L += ["", "## Figures", ""]
+        for key, (name, caption) in figures.items():
+            L += [f"![{caption}]({name})", "", f"*{caption}*", ""]
+    if notes:
+        L += ["", "## Notes", ""] + [f"- {n}" for n in notes]
+    return "\n".join(L) + "\n"
