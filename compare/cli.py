@@ -2,6 +2,7 @@
 
     compare list
     compare run SCENE [--only radial|fem2d] [--resolution coarse|medium|fine] [--cells N] [--out DIR]
+    compare convergence SCENE [--cells 25,50,...] [--resolutions coarse,medium,fine] [--out DIR] [--reuse]
 
 Bad input (an unknown scene, a bad value, an unknown key or option, an unreadable file) ends
 with exit status 2 and one message naming the file, the key and what is allowed; no traceback.
@@ -77,7 +78,46 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>/)")
     r.add_argument("--revolve", type=_revolve, default=0,
                    help="write the radial model's VTK revolved into 3D with this many sectors (default 0: planar)")
+    c = sub.add_parser("convergence", help="speed against error: the radial model at 25 to 800 cells and fem2d at "
+                       "its presets, against the finest fem2d run")
+    c.add_argument("scene", help="a shipped scene's name or a path to a TOML file")
+    c.add_argument("--cells", type=_list_of(_cells, "--cells"), default=(25, 50, 100, 200, 400, 800),
+                   help="radial resolutions, comma-separated (default 25,50,100,200,400,800)")
+    c.add_argument("--resolutions", type=_list_of(_choice(RESOLUTIONS), "--resolutions"),
+                   default=RESOLUTIONS, help="fem2d presets, comma-separated, coarse to fine (default all three; "
+                   "fine takes about an hour); 'none' for the radial model only")
+    c.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>/convergence/)")
+    c.add_argument("--reuse", action="store_true",
+                   help="take fem2d runs kept in the output folder (fem2d_<preset>.json) instead of running them")
     return p
+
+
+def _list_of(item, option):
+    def f(text):
+        if text == "none":
+            return ()
+        out = []
+        for part in text.split(","):
+            try:
+                out.append(item(part.strip()))
+            except argparse.ArgumentTypeError:
+                raise
+        return tuple(out)
+    return f
+
+
+def cmd_convergence(args) -> int:
+    from .convergence import run_convergence
+    from .run import fem2d_available
+    scene = load_scene(args.scene)
+    if args.resolutions and not fem2d_available():
+        raise UsageError("compare convergence: the finite-element reference needs the extra 'fem' "
+                         "(pip install '.[fem]'); use --resolutions none without it")
+    order = {r: i for i, r in enumerate(RESOLUTIONS)}
+    out = args.out if args.out is not None else Path("runs") / scene.name / "convergence"
+    run_convergence(scene, out, cells=tuple(sorted(set(args.cells))),
+                    presets=tuple(sorted(set(args.resolutions), key=order.get)), reuse=args.reuse)
+    return 0
 
 
 def cmd_list(args) -> int:
@@ -101,7 +141,7 @@ def main(argv=None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        return {"list": cmd_list, "run": cmd_run}[args.command](args)
+        return {"list": cmd_list, "run": cmd_run, "convergence": cmd_convergence}[args.command](args)
     except (UsageError, SceneError, OutputError, radial.SolverOptionError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -121,6 +121,9 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
         echo(r.summary())
         metrics["radial"] = r.metrics()
         results["radial"] = r
+        if r.state is not None and (not r.frames or r.frames[-1][0] < r.breakdown_time * (1 - 1e-9)):
+            st = r.state                                 # the medium at the end of the dome stage
+            r.frames.append((r.breakdown_time, {k: st[k].copy() for k in ("r1", "r2", "v0", "tau0")}))
         for t, st in r.frames:
             st["p1"] = float(np.interp(t, r.history["time"], r.history["cavity_pressure"]))
             st["p2"] = v["ambient.pressure"]

@@ -315,6 +315,13 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     times = sorted(set(float(t) for t in profile_times) | set(float(t) for t in frame_times))
     frames = []
     krise = 0
+    while times and times[0] <= sim.state.t:             # outputs at the start: the initial state
+        hit = times.pop(0)
+        if hit in [float(t) for t in frame_times]:
+            frames.append(_frame(sim.state))
+        if hit in [float(t) for t in profile_times]:
+            x, zz, _ = surface_profile(sim.state)
+            profiles.append(Profile(time=sim.state.t, rise=apex(sim.state)[0], label=f"t={hit:g}", x=x, z=zz))
     # the first step: the surface moves about `motion` of an element under its velocity and
     # the acceleration of the gas on the roof, a0 ~ p1 / (rho (H - r1))
     h_min = _surface_size(sim.state)
@@ -342,7 +349,7 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
         dt_step = min(dt, t_max - st.t)
         hit = None
         if times and st.t + dt_step >= times[0] - 1e-15 * max(1.0, st.t):
-            dt_step = max(times[0] - st.t, 1e-30)
+            dt_step = max(times[0] - st.t, 1e-9 * t_char)
             hit = times.pop(0)
         saved = sim.state
         try:

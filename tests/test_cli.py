@@ -55,3 +55,24 @@ def test_bad_scene_file(tmp_path):
     code, out, err = run_cli("run", str(p), "--only", "radial", "--out", str(tmp_path / "o"))
     assert code == 2 and "charge.depth" in err and str(p) in err and "Traceback" not in err
     assert not (tmp_path / "o").exists()
+
+
+def test_convergence_radial_only(tmp_path, capsys):
+    out = tmp_path / "cv"
+    assert main(["convergence", "sand-404", "--cells", "50,25,100", "--resolutions", "none", "--out", str(out)]) == 0
+    d = json.loads((out / "convergence.json").read_text())
+    es = d["entries"]
+    assert [e["size"] for e in es] == [25, 50, 100]                 # sorted, coarse to fine
+    assert es[-1]["R_err_self"] is None and es[0]["R_err_self"] > es[1]["R_err_self"] > 0
+    assert es[0]["profile_err_self"] > 0 and d["reference"] is None
+    assert (out / "convergence.png").stat().st_size > 1000
+    assert "| radial | 25 cells |" in (out / "convergence.md").read_text()
+
+
+def test_convergence_refuses_a_kept_run_of_another_scene(tmp_path):
+    from compare.outputs import write_json
+    out = tmp_path / "cv"
+    write_json(out / "fem2d_coarse.json", {"resolved_scene": {"name": "other"}, "entry": {"wall_time": 1.0}})
+    code, _, err = run_cli("convergence", "sand-404", "--cells", "25", "--resolutions", "coarse", "--reuse",
+                           "--out", str(out))
+    assert code == 2 and "fem2d_coarse.json" in err and "another scene" in err

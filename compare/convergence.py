@@ -1,0 +1,201 @@
+"""`compare convergence SCENE`: speed against error for both models.
+
+The radial model runs at 25 to 800 cells, the finite-element reference at its presets; the
+finest FEM run is the reference. For every run: wall time, crater radius R+, breakdown time,
+dome profiles at apex rises H/6, H/3, H/2; its error against the reference (crater radius,
+largest profile difference / H) and against its own model's finest grid. Written: a table
+(convergence.md, convergence.json) and a log-log figure (convergence.png) of wall time against
+error.
+
+Each FEM run is kept as fem2d_<preset>.json in the output folder as it finishes, so a long
+study that is cut off keeps what it computed; `--reuse` takes those files instead of running
+the presets again (the scene must be the same: the file holds the resolved scene and is refused
+otherwise).
+"""
+from __future__ import annotations
+
+import json
+import math
+import time as _time
+from pathlib import Path
+
+import numpy as np
+
+import radial
+
+from .match import profile_difference
+from .outputs import OutputError, atomic_write_text, write_json
+
+RADIAL_CELLS = (25, 50, 100, 200, 400, 800)
+PRESETS = ("coarse", "medium", "fine")
+RISES = ("H/6", "H/3", "H/2")
+
+
+class _P:
+    """A profile read back from JSON."""
+    def __init__(self, d):
+        self.label, self.time, self.x, self.z = d["label"], d["time"], np.asarray(d["x"]), np.asarray(d["z"])
+
+
+def _entry(model, level, res, wall):
+    return {"model": model, "level": level, "wall_time": float(wall),
+            "outcome": res.outcome, "crater_radius": float(res.crater_radius),
+            "crater_radius_final": float(res.crater_radius_final), "breakdown_time": float(res.breakdown_time),
+            "apex_velocity": float(res.apex_velocity),
+            "size": int(getattr(res, "dofs", 0) or getattr(res, "cells", 0) or 0),
+            "profiles": [{"label": p.label, "time": float(p.time), "x": np.asarray(p.x).tolist(),
+                          "z": np.asarray(p.z).tolist()} for p in res.profiles if p.label in RISES]}
+
+
+def radial_entry(scene, cells, repeats=5):
+    """The radial model at `cells`: the median wall time of `repeats` plain solves (outputs aside),
+    profiles from one more solve that keeps them."""
+    radial.solve(scene, cells=cells)                         # compiled kernel loaded
+    walls = []
+    for _ in range(repeats):
+        t0 = _time.perf_counter()
+        radial.solve(scene, cells=cells)
+        walls.append(_time.perf_counter() - t0)
+    res = radial.solve(scene, cells=cells, profiles=True)
+    return _entry("radial", f"{cells} cells", res, float(np.median(walls)))
+
+
+def fem_entry(scene, preset, folder: Path, reuse=False, echo=print):
+    """The FEM at a preset, from folder/fem2d_<preset>.json when reuse and it matches the scene."""
+    import fem2d
+    path = folder / f"fem2d_{preset}.json"
+    if reuse and path.exists():
+        d = json.loads(path.read_text())
+        if d.get("resolved_scene") != json.loads(json.dumps(scene.to_dict())):
+            raise OutputError(f"{path}: it was computed for another scene (or other values); "
+                              f"remove it or run without --reuse")
+        echo(f"fem2d {preset}: reused {path.name} (computed in {d['entry']['wall_time']:.0f} s)")
+        return d["entry"]
+    res = fem2d.solve(scene, resolution=preset)
+    e = _entry("fem2d", preset, res, res.wall_time)
+    e.update(volume_drift=float(res.volume_drift), energy_error=float(res.energy_error),
+             steps=int(res.steps), remeshes=int(res.remeshes))
+    write_json(path, {"resolved_scene": scene.to_dict(), "entry": e})
+    echo(f"fem2d {preset}: R+ {res.crater_radius:.5g} m, breakdown {res.breakdown_time:.5g} s, "
+         f"{res.dofs} DOFs, {res.wall_time:.0f} s")
+    return e
+
+
+def profile_error(a, b, H):
+    """Largest of the max differences / H over the matched rises of two entries (None if none match)."""
+    pb = {p["label"]: _P(p) for p in b["profiles"]}
+    d = [profile_difference(_P(p), pb[p["label"]], H)["max_over_H"] for p in a["profiles"] if p["label"] in pb]
+    return max(d) if d else None
+
+
+def errors(entries, H):
+    """Add to every entry its errors against the finest FEM and against its own finest."""
+    fems = [e for e in entries if e["model"] == "fem2d"]
+    ref = fems[-1] if fems else None
+    finest = {}
+    for e in entries:
+        finest[e["model"]] = e                         # entries are in increasing resolution
+    for e in entries:
+        for tag, r in (("ref", ref), ("self", finest[e["model"]])):
+            if r is None or r is e:
+                e[f"R_err_{tag}"] = e[f"profile_err_{tag}"] = e[f"tb_err_{tag}"] = None
+                continue
+            e[f"R_err_{tag}"] = abs(e["crater_radius"] / r["crater_radius"] - 1.0) if r["crater_radius"] > 0 else None
+            e[f"tb_err_{tag}"] = abs(e["breakdown_time"] / r["breakdown_time"] - 1.0)
+            e[f"profile_err_{tag}"] = profile_error(e, r, H)
+    return ref
+
+
+def observed_order(values, ratio=2.0):
+    """Observed order from the last three of a sequence refined by `ratio` each time."""
+    if len(values) < 3:
+        return None
+    a, b, c = values[-3:]
+    if a == b or b == c or (b - a) * (c - b) <= 0:
+        return None
+    return math.log(abs(b - a) / abs(c - b)) / math.log(ratio)
+
+
+def _f(x, spec=".3g"):
+    return "-" if x is None else format(x, spec)
+
+
+def table(scene, entries, ref):
+    H = scene["charge.depth"]
+    L = [f"# Speed against error: {scene.name}", "",
+         f"Reference: fem2d {ref['level'] if ref else '-'}. Errors are relative (crater radius R+, breakdown "
+         f"time) or the largest difference of the surface height over the dome at apex rises H/6, H/3, H/2, "
+         f"divided by H = {H:g} m. 'own' is against the same model's finest grid.", "",
+         "| model | resolution | size | wall time [s] | R+ [m] | breakdown [s] | R+ error | profile error / H | "
+         "breakdown error | R+ error, own | profile error, own |",
+         "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for e in entries:
+        L.append(f"| {e['model']} | {e['level']} | {e['size']} | {e['wall_time']:.3g} | {e['crater_radius']:.5g} | "
+                 f"{e['breakdown_time']:.5g} | {_f(e['R_err_ref'])} | {_f(e['profile_err_ref'])} | "
+                 f"{_f(e['tb_err_ref'])} | {_f(e['R_err_self'])} | {_f(e['profile_err_self'])} |")
+    L.append("")
+    for model in ("radial", "fem2d"):
+        es = [e for e in entries if e["model"] == model]
+        if len(es) >= 2:
+            R = [e["crater_radius"] for e in es]
+            tb = [e["breakdown_time"] for e in es]
+            oR, ot = observed_order(R), observed_order(tb)
+            L.append(f"- {model}: R+ {' -> '.join(f'{x:.5g}' for x in R)} m (last step {100 * (R[-1] / R[-2] - 1):+.2f}%, "
+                     f"observed order {_f(oR, '.2f')}); breakdown time {' -> '.join(f'{x:.5g}' for x in tb)} s "
+                     f"(last step {100 * (tb[-1] / tb[-2] - 1):+.2f}%, observed order {_f(ot, '.2f')})")
+    fems = [e for e in entries if e["model"] == "fem2d"]
+    if fems:
+        L.append("- fem2d runs: " + "; ".join(f"{e['level']}: {e.get('steps')} steps, {e.get('remeshes')} remeshes, "
+                                            f"volume drift {_f(e.get('volume_drift'), '.1e')}, energy budget "
+                                            f"{_f(e.get('energy_error'), '.1e')}" for e in fems))
+    return "\n".join(L) + "\n"
+
+
+def figure(scene, entries, path):
+    from .figures import FEM, RAD, _plt, save
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, key, label in ((axes[0], "R_err", "crater radius R+: relative error"),
+                           (axes[1], "profile_err", "dome profile: max difference / H")):
+        for model, col in (("radial", RAD), ("fem2d", FEM)):
+            for tag, ls, what in (("ref", "-", "vs finest fem2d"), ("self", ":", "vs own finest")):
+                pts = [(e["wall_time"], e[f"{key}_{tag}"]) for e in entries
+                       if e["model"] == model and e[f"{key}_{tag}"] is not None and e[f"{key}_{tag}"] > 0]
+                if model == "fem2d" and tag == "self":
+                    continue                                  # the same as vs finest fem2d
+                if pts:
+                    x, y = zip(*pts)
+                    ax.plot(x, y, ls=ls, marker="o", color=col, label=f"{model} {what}")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{scene.name}: speed against error", fontsize=10)
+    return save(fig, path)
+
+
+def run_convergence(scene, out: Path, cells=RADIAL_CELLS, presets=PRESETS, reuse=False, echo=print):
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    H = scene["charge.depth"]
+    entries = []
+    for n in cells:
+        e = radial_entry(scene, n)
+        entries.append(e)
+        echo(f"radial {n:5d} cells: R+ {e['crater_radius']:.5g} m, breakdown {e['breakdown_time']:.5g} s, "
+             f"{1e3 * e['wall_time']:.3g} ms")
+    for p in presets:
+        entries.append(fem_entry(scene, p, out, reuse=reuse, echo=echo))
+    ref = errors(entries, H)
+    text = table(scene, entries, ref)
+    write_json(out / "convergence.json", {"scene": scene.name, "reference": ref["level"] if ref else None,
+                                          "entries": [{k: v for k, v in e.items() if k != "profiles"}
+                                                      for e in entries]})
+    figure(scene, entries, out / "convergence.png")
+    atomic_write_text(out / "convergence.md", text + "\n![speed against error](convergence.png)\n")
+    echo(text)
+    echo(f"wrote {out}/: convergence.md, convergence.json, convergence.png"
+         + (f", fem2d_<preset>.json" if presets else ""))
+    return entries

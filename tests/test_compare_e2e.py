@@ -1,0 +1,120 @@
+"""`compare run` end to end at the coarse preset: every output exists and reopens, and the report
+says what metrics.json says."""
+import json
+import re
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from compare.cli import main
+from compare.report import fmt, pct
+
+meshio = pytest.importorskip("meshio")
+pv = pytest.importorskip("pyvista")
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "sand-404"
+    assert main(["run", "sand-404", "--resolution", "coarse", "--out", str(out)]) == 0
+    return out, json.loads((out / "metrics.json").read_text()), (out / "report.md").read_text()
+
+
+def test_metrics_follow_the_contract(run):
+    out, m, _ = run
+    assert m["scene"] == "sand-404"
+    for key in ("outcome", "crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity", "cells",
+                "wall_time"):
+        assert key in m["radial"]
+    for key in ("outcome", "crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity", "dofs",
+                "volume_drift", "wall_time"):
+        assert key in m["fem2d"]
+    for key in ("crater_radius_rel_diff", "dome_profile_max_diff_over_H", "speedup"):
+        assert np.isfinite(m["comparison"][key])
+    assert m["comparison"]["speedup"] == pytest.approx(m["fem2d"]["wall_time"] / m["radial"]["wall_time"])
+    assert (out / "scene.toml").read_text().count("[charge]") == 1
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]      # no temporary folder left
+
+
+def _table(report, header):
+    """Rows of the markdown table that follows the line `header`: {first cell: [cells]}."""
+    lines = report.splitlines()
+    i = next(k for k, line in enumerate(lines) if line.startswith(header))
+    rows = {}
+    for line in lines[i + 2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        rows[cells[0]] = cells[1:]
+    return rows
+
+
+def test_report_numbers_equal_the_metrics(run):
+    _, m, report = run
+    res = _table(report, "| | radial | fem2d | observed |")
+    for label, key in (("R+ (intermediate crater radius) [m]", "crater_radius"),
+                       ("final crater radius [m]", "crater_radius_final"),
+                       ("breakdown time [s]", "breakdown_time"),
+                       ("apex velocity at breakdown [m/s]", "apex_velocity"),
+                       ("wall time [s]", "wall_time")):
+        assert res[label][0] == fmt(m["radial"][key]), label
+        assert res[label][1] == fmt(m["fem2d"][key]), label
+    assert res["R+ (intermediate crater radius) [m]"][2] == fmt(m["observed"]["crater_radius"])
+    comp = _table(report, "| quantity | value |")
+    c = m["comparison"]
+    assert comp["R+: radial vs fem2d"][0] == pct(c["crater_radius_rel_diff"])
+    assert comp["final radius: radial vs observed"][0] == pct(c["radial_vs_observed_rel_diff"])
+    assert comp["dome profile, largest max difference / H (H/6, H/3, H/2)"][0] == \
+        fmt(c["dome_profile_max_diff_over_H"])
+    assert comp["speed-up (fem2d wall time / radial wall time)"][0] == fmt(c["speedup"])
+    prof = _table(report, "| matched at | max / H |")
+    assert set(prof) == set(c["profiles"])
+    for lab, d in c["profiles"].items():
+        assert prof[lab][0] == fmt(d["max_over_H"]) and prof[lab][1] == fmt(d["rms_over_H"])
+
+
+def test_figures_exist_and_are_images(run):
+    out, _, report = run
+    names = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
+    assert {"profiles.png", "histories.png", "pressure.png", "craters.png", "heap.png",
+            "fem2d_breakdown.png"} <= set(names)
+    import matplotlib.image as mpimg
+    for n in names:
+        img = mpimg.imread(out / n)
+        assert img.ndim == 3 and img.shape[0] > 100 and img.shape[1] > 100
+        assert np.ptp(img[..., :3]) > 0.1                   # not a blank picture
+
+
+FIELDS = {"radial": {"v_r", "tau0", "pressure"},
+          "fem2d": {"velocity", "pressure", "sqrtJ2", "plastic_strain", "yielding", "initial_position"}}
+
+
+@pytest.mark.parametrize("series", ["radial", "fem2d"])
+def test_vtk_series_reopen_with_their_times(run, series):
+    out, m, _ = run
+    pvd = out / f"{series}.pvd"
+    entries = [(float(d.get("timestep")), d.get("file")) for d in ET.parse(pvd).getroot().iter("DataSet")]
+    times = [t for t, _ in entries]
+    assert len(entries) >= 10 and times == sorted(times) and times[0] == 0.0
+    assert times[-1] >= 0.99 * m[series]["breakdown_time"]
+    for _, name in entries:
+        mesh = meshio.read(out / name)
+        assert FIELDS[series] <= set(mesh.point_data) | set(mesh.cell_data)
+        assert len(mesh.points) > 100
+    reader = pv.get_reader(str(pvd))
+    assert np.allclose(reader.time_values, times)
+    reader.set_active_time_value(times[-1])
+    grid = reader.read()[0]
+    assert FIELDS[series] <= set(grid.point_data) | set(grid.cell_data)
+    assert grid.n_cells > 100
+
+
+@pytest.mark.parametrize("name", ["radial_crater.vtu", "fem2d_crater.vtu"])
+def test_crater_profiles_reopen(run, name):
+    out, _, _ = run
+    mesh = meshio.read(out / name)
+    assert "height" in mesh.point_data and len(mesh.points) > 10
+    z = mesh.point_data["height"]
+    assert z.min() < 0                                       # the crater is below the ground
+    assert pv.read(out / name).n_points == len(mesh.points)
