@@ -91,6 +91,8 @@ class FemResult:
     scene: object = None
     breakdown_mesh: object = None       # MeshTri2 at breakdown (for pictures)
     breakdown_fields: dict | None = None
+    min_angle_deg: float = float("nan")        # the smallest element angle met over the run
+    min_jacobian_ratio: float = float("nan")   # the smallest min/max Jacobian of an element met
 
     def metrics(self) -> dict:
         return {"outcome": self.outcome, "crater_radius": float(self.crater_radius),
@@ -99,7 +101,8 @@ class FemResult:
                 "dofs": int(self.dofs), "volume_drift": float(self.volume_drift),
                 "wall_time": float(self.wall_time), "resolution": self.resolution, "steps": int(self.steps),
                 "remeshes": int(self.remeshes), "energy_error": float(self.energy_error),
-                "theta_plus_deg": math.degrees(self.theta_plus), "apex_rise": float(self.apex_rise)}
+                "theta_plus_deg": math.degrees(self.theta_plus), "apex_rise": float(self.apex_rise),
+                "min_angle_deg": float(self.min_angle_deg), "min_jacobian_ratio": float(self.min_jacobian_ratio)}
 
     def summary(self) -> str:
         H = self.scene["charge.depth"]
@@ -111,6 +114,8 @@ class FemResult:
             f"  apex velocity at breakdown       {self.apex_velocity:.4g} m/s",
             f"  steps / remeshes / wall time     {self.steps} / {self.remeshes} / {self.wall_time:.1f} s",
             f"  volume drift / energy budget     {self.volume_drift:.1e} / {self.energy_error:.1e}",
+            f"  worst element met                {self.min_angle_deg:.3g} deg, Jacobian ratio "
+            f"{self.min_jacobian_ratio:.3g}",
         ]
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
@@ -333,6 +338,7 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     steps = 0
     remeshes = 0
     fresh = mesh_quality(sim.state)
+    worst = fresh                  # the worst element quality met over the run (every step is checked)
     cuts = 0
     prev = None
     while outcome is None:
@@ -400,6 +406,7 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
         # a new mesh when the elements' quality drops below the bounds and well below what a
         # fresh mesh of the current domain had
         ang, ratio = mesh_quality(stn)
+        worst = (min(worst[0], ang), min(worst[1], ratio))
         if (ang < remesh_angle and ang < 0.7 * fresh[0]) or (ratio < remesh_ratio and ratio < 0.7 * fresh[1]):
             try:
                 sim = _remesh(sim, spec, preset)
@@ -414,6 +421,7 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     H_ = H
     res = _finish(scene, sim, prev, outcome, rise_break, hist, profiles, frames, notes, resolution, steps,
                   remeshes, vol0, t_start, H_)
+    res.min_angle_deg, res.min_jacobian_ratio = float(worst[0]), float(worst[1])
     return res
 
 

@@ -56,3 +56,34 @@ def test_schooner_coarse():
     r = fem2d.solve("schooner", resolution="coarse", progress=False)
     assert r.outcome == "ejection" and r.crater_radius > 0
     assert abs(r.volume_drift) < 1e-4 and r.energy_error < 0.02
+
+
+def test_sand_mesh_never_degenerates(sand):
+    # every accepted step is checked for inverted elements (StepFailed); the worst element met
+    # over the run, remeshes included, stays well shaped
+    assert sand.min_jacobian_ratio > 0.1 and sand.min_angle_deg > 5.0
+    assert sand.remeshes >= 1                                # the coarse sand run needs new meshes
+
+
+def test_persistent_step_failure_ends_the_run_with_a_message(monkeypatch):
+    from fem2d.stepper import Simulation, StepFailed
+    real = Simulation.step
+    calls = {"n": 0, "ok": 0, "refused": 0}
+
+    def failing(self, dt, *a, **k):
+        calls["n"] += 1
+        if calls["n"] > 5:
+            calls["refused"] += 1
+            raise StepFailed(f"t = {self.state.t:.6g} s: Newton did not converge (test)")
+        out = real(self, dt, *a, **k)
+        calls["ok"] += 1
+        return out
+
+    monkeypatch.setattr(Simulation, "step", failing)
+    r = fem2d.solve("sand-404", resolution="coarse", progress=False)
+    assert r.outcome == "failed"
+    assert r.steps == calls["ok"] >= 3 and len(r.history["time"]) == r.steps + 1   # what was computed is kept
+    assert calls["refused"] == 11                                  # the step was cut and retried 10 times
+    note = " ".join(r.notes)
+    assert f"step {r.steps + 1}" in note and "t = " in note and "failed after 10 cuts" in note
+    assert r.crater_radius == 0.0
