@@ -78,10 +78,16 @@ def histories(rad, fem, H, path, title):
     return save(fig, path)
 
 
-def _log_axes(fig, ax, xlabel, ylabel, title, path):
+def _log_axes(fig, ax, xlabel, ylabel, title, path, plain=False):
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_yscale("log")
+    if plain:                                       # 2, 3, 5, 10, 20 rather than 2 x 10^0 ...
+        from matplotlib.ticker import FuncFormatter
+        f = FuncFormatter(lambda y, _: f"{y:g}")
+        ax.yaxis.set_major_formatter(f)
+        ax.yaxis.set_minor_formatter(f)
+        ax.tick_params(axis="y", which="minor", labelsize=7)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=10)
@@ -95,7 +101,7 @@ def pressure(rad, fem, path, title):
         if r is None or r.history is None:
             continue
         ax.plot(r.history["time"], np.asarray(r.history["cavity_pressure"]) / 1e3, color=col, label=name)
-    return _log_axes(fig, ax, "time [s]", "cavity pressure [kPa]", title, path)
+    return _log_axes(fig, ax, "time [s]", "cavity pressure [kPa]", title, path, plain=True)
 
 
 def craters(entries, path, title):
@@ -152,12 +158,20 @@ def _fem_field_pyvista(fr, path, title, H):
     pv.OFF_SCREEN = True
     grid = pv.from_meshio(fem_frame_mesh(fr)).clip_box([3 * H, 1e9, -1e9, 1e9, -1, 1], invert=True)
     grid = grid.clip_box([-1e9, 1e9, -1e9, -2.5 * H, -1, 1], invert=True)
-    p = pv.Plotter(off_screen=True, window_size=(1100, 700))
-    gp = np.asarray(grid.cell_data["plastic_strain"])
-    p.add_mesh(grid, scalars="plastic_strain", cmap="viridis", show_edges=True, edge_color="#444444",
-               line_width=0.3, clim=(0.0, float(np.percentile(gp, 99)) if gp.size else 1.0),
-               scalar_bar_args=dict(title="accumulated plastic shear strain"))
+    p = pv.Plotter(off_screen=True, window_size=(1100, 800))
+    # a log scale: the strain runs from 1e-3 at the edge of the plastic zone to a few at the
+    # cavity wall; the elastic material (no plastic strain) takes the lowest colour
+    gp = np.asarray(grid.cell_data["plastic_strain"], float)
+    grid.cell_data["log10 plastic strain"] = np.log10(np.maximum(gp, 1e-3))
+    top = float(np.log10(max(np.max(gp), 1e-2))) if gp.size else 0.0
+    p.add_mesh(grid, scalars="log10 plastic strain", cmap="viridis", show_edges=True, edge_color="#444444",
+               line_width=0.3, clim=(-3.0, top),
+               scalar_bar_args=dict(title="log10 plastic strain\n(-3: elastic)", vertical=True,
+                                    position_x=0.86, position_y=0.2, height=0.6, width=0.05,
+                                    title_font_size=14, label_font_size=12, fmt="%.2g"))
     p.add_text(title, font_size=9)
+    p.show_bounds(xtitle="r [m]", ytitle="z [m]", ztitle="", location="outer", ticks="outside",
+                  font_size=10, n_zlabels=0, fmt="%.3g")
     p.view_xy()
     p.reset_camera()
     path = Path(path)
@@ -175,8 +189,8 @@ def _fem_field_mpl(fr, path, title, H):
     nv = dl.shape[1] - fr["ub_facet"].shape[1]
     tri = Triangulation(dl[0, :nv], dl[1, :nv], fr["t"].T)
     fig, ax = plt.subplots(figsize=(9, 5))
-    c = ax.tripcolor(tri, facecolors=fr["gp"], cmap="viridis")
-    fig.colorbar(c, ax=ax, label="accumulated plastic shear strain")
+    c = ax.tripcolor(tri, facecolors=np.log10(np.maximum(fr["gp"], 1e-3)), cmap="viridis", vmin=-3.0)
+    fig.colorbar(c, ax=ax, label="log10 accumulated plastic shear strain (below -3: elastic)")
     ax.set_aspect("equal")
     ax.set_xlim(0, 3 * H)
     ax.set_ylim(-2.5 * H, 0.8 * H)

@@ -183,7 +183,7 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
     if ff is not None and ff.breakdown_fields is not None:
         p, how = figs.fem_field(ff, tmp / "fem2d_breakdown.png", f"{scene.name}: fem2d at breakdown", H)
         fig["fem_field"] = (p.name, f"The finite-element medium at breakdown, coloured by the accumulated plastic "
-                                    f"shear strain ({how})")
+                                    f"shear strain on a log scale ({how})")
     # -- VTK -------------------------------------------------------------------------------
     if rr is not None:
         write_radial_series(rr.theta, rr.frames, H, tmp, "radial", revolve=revolve)

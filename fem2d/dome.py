@@ -124,6 +124,11 @@ class FemResult:
 # ------------------------------------------------------------------------------ set-up
 
 
+# the heap from the material's quadrature points: each lands as a point mass, so the bins must
+# hold many (400 bins, the radial model's number, left the coarse sand heap noisy by x3)
+HEAP_BINS = 120
+
+
 def scene_setup(scene):
     v = scene.values
     p1_0 = v["charge.cavity_pressure"]
@@ -534,7 +539,8 @@ def _finish(scene, sim, prev, outcome, rise_break, hist, profiles, frames, notes
         inside = P["angle"] <= b.theta_plus
         pb_ = ballistic_stage(P["angle"][inside], P["x"][inside], P["z"][inside], P["u"][inside], P["w"][inside],
                               P["mass"][inside], H=H, g=v["ambient.gravity"], friction=v["medium.friction"],
-                              rho1=v["medium.heap_density"], heap=True, segments=False)
+                              rho1=v["medium.heap_density"], heap=True, segments=False,
+                              heap_bins=HEAP_BINS)
         res.heap_x, res.heap_h, res.heap_edges = pb_.heap_x, pb_.heap_h, pb_.heap_edges
         res.ejected_mass = float(np.sum(P["mass"][inside][pb_.ejected]))
     elif outcome == "camouflet":
