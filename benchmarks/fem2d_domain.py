@@ -1,5 +1,5 @@
 """How far the fixed far boundary of the dome runs must be: crater radius and breakdown time of
-the finite-element reference with the far circle at 4, 6, 8 and 10 H (coarse mesh).
+the finite-element reference with the far circle at 6, 8, 10 and 12 H (coarse mesh).
 
     python benchmarks/fem2d_domain.py [scene ...]        # a few minutes per scene
 """
@@ -13,7 +13,7 @@ def main(names):
     print("|---|---|---|---|---|---|---|---|")
     for name in names:
         rows = []
-        for far in (4.0, 6.0, 8.0, 10.0):
+        for far in (6.0, 8.0, 10.0, 12.0):
             r = D.solve(name, "coarse", far=far, progress=False)
             rows.append((far, r))
         ref = rows[-1][1].crater_radius

@@ -46,7 +46,7 @@ PRESETS = {
     "medium": dict(n_up=48, n_down=16, growth=1.2),
     "fine": dict(n_up=96, n_down=32, growth=1.2 ** 0.5),
 }
-FAR = 6.0            # far circle radius / H (benchmarks/fem2d_domain.py)
+FAR = 8.0            # far circle radius / H: moving it to 10 H changes R+ by < 1% (benchmarks/fem2d_domain.py)
 CAVITY_MOTION = 4.0  # the cavity wall may move this many times the surface's motion limit
 
 
@@ -201,7 +201,8 @@ def mesh_quality(st):
     m = st.space.mesh
     q = quality(SimpleNamespace(p=m.doflocs[:, :m.nvertices], t=m.t))
     d = st.space.ub.mapping.detDF(st.space.ub.X)
-    ratio = float(np.min(np.abs(d).min(axis=1) / np.abs(d).max(axis=1)))
+    d = d * np.sign(d.mean(axis=1))[:, None]              # signed: a folding element goes below 0
+    ratio = float(np.min(d.min(axis=1) / d.max(axis=1)))
     return q["min_angle_deg"], ratio
 
 

@@ -29,7 +29,7 @@ def test_sand_volume_and_energy(sand):
     # old curved boundary) may change it, and then by less than the whole-run bound
     jump = np.abs(np.diff(h["volume"])) / h["volume"][0]
     assert np.count_nonzero(jump > 1e-9) <= sand.remeshes
-    assert np.all(jump < 1e-4)
+    assert np.all(jump < 1e-5)          # remeshes conserve the volume to the old curve (remesh.conserve_volume)
 
 
 def test_sand_observables(sand):
