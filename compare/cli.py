@@ -20,6 +20,9 @@ from radial.scene import SceneError, load_scene, scene_names
 from .outputs import OutputError
 
 RESOLUTIONS = ("coarse", "medium", "fine")
+# the default fem2d preset of `compare run`: within about 1% of fine in crater radius and
+# breakdown time, and a few minutes for a scene (docs/verification.md, "dome stage")
+DEFAULT_RESOLUTION = "medium"
 MODELS = ("radial", "fem2d")
 
 
@@ -73,7 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scene", help="a shipped scene's name (see `compare list`) or a path to a TOML file")
     r.add_argument("--only", type=_choice(MODELS), help="run only this model")
     r.add_argument("--resolution", type=_choice(RESOLUTIONS), default=None,
-                   help="fem2d mesh preset (default: coarse)")
+                   help=f"fem2d mesh preset (default: {DEFAULT_RESOLUTION})")
     r.add_argument("--cells", type=_cells, default=200, help="radial model: cells in theta (default 200)")
     r.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>/)")
     r.add_argument("--revolve", type=_revolve, default=0,
@@ -133,7 +136,7 @@ def cmd_run(args) -> int:
     scene = load_scene(args.scene)
     out = args.out if args.out is not None else Path("runs") / scene.name
     run_scene(scene, out=out, only=args.only, cells=args.cells,
-              resolution=args.resolution or "coarse", revolve=args.revolve)
+              resolution=args.resolution or DEFAULT_RESOLUTION, revolve=args.revolve)
     return 0
 
 

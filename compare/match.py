@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 __all__ = ["profile_difference", "match_profiles", "history_l2", "compare_results", "glasstone_radius",
-           "empirical_ejecta"]
+           "empirical_ejecta", "heap_difference", "heap_at"]
 
 
 def _sorted(x, z):
@@ -88,6 +88,26 @@ def empirical_ejecta(r, R, D):
     return np.where(r >= 1.8 * R, 0.9 * D * (R / np.maximum(r, 1e-300)) ** 3.86, np.nan)
 
 
+def heap_at(res, x, width):
+    """The mean heap thickness of a result over [x - width/2, x + width/2] (None without a heap)."""
+    if res is None or res.heap_x is None or len(res.heap_x) < 2:
+        return None
+    xs = np.linspace(x - width / 2, x + width / 2, 50)
+    return float(np.mean(np.interp(xs, res.heap_x, res.heap_h, left=0.0, right=0.0)))
+
+
+def heap_difference(rad, fem, R):
+    """Relative L2 difference of the heap thickness (radial against fem2d) over R to 3 R, the
+    near field that holds most of the ejecta; None without heaps."""
+    if rad.heap_x is None or fem.heap_x is None or R <= 0:
+        return None
+    xs = np.linspace(R, 3 * R, 200)
+    a = np.interp(xs, rad.heap_x, rad.heap_h, left=0.0, right=0.0)
+    b = np.interp(xs, fem.heap_x, fem.heap_h, left=0.0, right=0.0)
+    nb = float(np.sqrt(np.mean(b * b)))
+    return float(np.sqrt(np.mean((a - b) ** 2)) / nb) if nb > 0 else None
+
+
 def compare_results(rad, fem, scene):
     """The comparison block of metrics.json and the tables of the report."""
     H = scene["charge.depth"]
@@ -109,5 +129,9 @@ def compare_results(rad, fem, scene):
                                                          fem.history["time"], fem.history["apex_velocity"])
         out["apex_rise_history_rel_l2"] = history_l2(rad.history["time"], rad.history["apex_rise"],
                                                      fem.history["time"], fem.history["apex_rise"])
+    if fem.ejected_mass > 0:
+        out["ejected_mass_rel_diff"] = rad.ejected_mass / fem.ejected_mass - 1.0
+    R = fem.crater_radius_final
+    out["heap_rel_l2"] = heap_difference(rad, fem, R)
     out["speedup"] = fem.wall_time / max(rad.wall_time, 1e-12)
     return out, pairs

@@ -17,6 +17,34 @@ def pct(x):
     return "-" if x is None else f"{100 * x:+.2f}%"
 
 
+# the comparison table: (label, key in metrics["comparison"], "pct" or "num")
+COMPARISON_ROWS = (
+    ("R+: radial vs fem2d", "crater_radius_rel_diff", "pct"),
+    ("final radius: radial vs fem2d", "crater_radius_final_rel_diff", "pct"),
+    ("final radius: radial vs observed", "radial_vs_observed_rel_diff", "pct"),
+    ("final radius: fem2d vs observed", "fem2d_vs_observed_rel_diff", "pct"),
+    ("breakdown time: radial vs fem2d", "breakdown_time_rel_diff", "pct"),
+    ("apex velocity at breakdown: radial vs fem2d", "apex_velocity_rel_diff", "pct"),
+    ("apex velocity history, relative L2", "apex_velocity_history_rel_l2", "num"),
+    ("apex rise history, relative L2", "apex_rise_history_rel_l2", "num"),
+    ("dome profile, largest max difference / H (H/6, H/3, H/2)", "dome_profile_max_diff_over_H", "num"),
+    ("dome profile, largest RMS difference / H", "dome_profile_rms_diff_over_H", "num"),
+    ("ejected mass: radial vs fem2d", "ejected_mass_rel_diff", "pct"),
+    ("heap thickness over R to 3 R, relative L2 (radial vs fem2d)", "heap_rel_l2", "num"),
+    ("heap at 2 R_observed: empirical 0.9 D (1/2)^3.86 [m]", "empirical_heap_at_2R", "num"),
+    ("heap at 2 R_observed: radial [m]", "radial_heap_at_2R", "num"),
+    ("heap at 2 R_observed: fem2d [m]", "fem2d_heap_at_2R", "num"),
+    ("speed-up (fem2d wall time / radial wall time)", "speedup", "num"),
+    ("Glasstone Fig. 6.72 radius [m]", "glasstone_radius", "num")
+)
+# the results table: (label, key in each model's metrics, key in metrics["observed"] or None)
+RESULT_ROWS = (("outcome", "outcome", None), ("R+ (intermediate crater radius) [m]", "crater_radius", "crater_radius"),
+               ("final crater radius [m]", "crater_radius_final", "crater_radius"),
+               ("breakdown time [s]", "breakdown_time", "breakdown_time"),
+               ("apex velocity at breakdown [m/s]", "apex_velocity", None),
+               ("wall time [s]", "wall_time", None))
+
+
 def render(metrics, figures, notes):
     """metrics: the metrics.json dict; figures: {key: (file, caption)}; notes: lines."""
     m = metrics
@@ -30,12 +58,7 @@ def render(metrics, figures, notes):
     L += ["## Results", "", "| | radial | fem2d | observed |", "|---|---|---|---|"]
     r, f = m.get("radial", {}), m.get("fem2d", {})
     obs = m.get("observed", {})
-    rows = [("outcome", "outcome", None), ("R+ (intermediate crater radius) [m]", "crater_radius", "crater_radius"),
-            ("final crater radius [m]", "crater_radius_final", "crater_radius"),
-            ("breakdown time [s]", "breakdown_time", "breakdown_time"),
-            ("apex velocity at breakdown [m/s]", "apex_velocity", None),
-            ("wall time [s]", "wall_time", None)]
-    for label, key, okey in rows:
+    for label, key, okey in RESULT_ROWS:
         L.append(f"| {label} | {fmt(r.get(key))} | {fmt(f.get(key))} | {fmt(obs.get(okey)) if okey else '-'} |")
     L.append(f"| resolution | {r.get('cells', '-')} cells | {f.get('resolution', '-')} ({f.get('dofs', '-')} DOFs) | |")
     if f:
@@ -44,19 +67,7 @@ def render(metrics, figures, notes):
     c = m.get("comparison", {})
     if c:
         L += ["", "## Comparison", "", "| quantity | value |", "|---|---|"]
-        for label, key, kind in (
-                ("R+: radial vs fem2d", "crater_radius_rel_diff", "pct"),
-                ("final radius: radial vs fem2d", "crater_radius_final_rel_diff", "pct"),
-                ("final radius: radial vs observed", "radial_vs_observed_rel_diff", "pct"),
-                ("final radius: fem2d vs observed", "fem2d_vs_observed_rel_diff", "pct"),
-                ("breakdown time: radial vs fem2d", "breakdown_time_rel_diff", "pct"),
-                ("apex velocity at breakdown: radial vs fem2d", "apex_velocity_rel_diff", "pct"),
-                ("apex velocity history, relative L2", "apex_velocity_history_rel_l2", "num"),
-                ("apex rise history, relative L2", "apex_rise_history_rel_l2", "num"),
-                ("dome profile, largest max difference / H (H/6, H/3, H/2)", "dome_profile_max_diff_over_H", "num"),
-                ("dome profile, largest RMS difference / H", "dome_profile_rms_diff_over_H", "num"),
-                ("speed-up (fem2d wall time / radial wall time)", "speedup", "num"),
-                ("Glasstone Fig. 6.72 radius [m]", "glasstone_radius", "num")):
+        for label, key, kind in COMPARISON_ROWS:
             if key in c:
                 L.append(f"| {label} | {pct(c[key]) if kind == 'pct' else fmt(c[key])} |")
         prof = c.get("profiles", {})

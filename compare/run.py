@@ -99,7 +99,7 @@ def _swap(tmp: Path, out: Path):
 
 def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
     from . import figures as figs
-    from .match import compare_results, glasstone_radius
+    from .match import compare_results, empirical_ejecta, glasstone_radius, heap_at
     from .report import render
     from .vtk import write_fem_series, write_profile, write_radial_series
     v = scene.values
@@ -152,6 +152,13 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
     if "radial" in results and "fem2d" in results:
         c, pairs = compare_results(results["radial"], results["fem2d"], scene)
         comp.update(c)
+    # the heap at twice the crater radius against the empirical ejecta law (where the scene
+    # has an observed crater radius and depth)
+    D_obs = v["observed.crater_depth"]
+    if obs and D_obs:
+        comp["empirical_heap_at_2R"] = float(empirical_ejecta(2 * obs, obs, D_obs))
+        for name, res in results.items():
+            comp[f"{name}_heap_at_2R"] = heap_at(res, 2 * obs, 0.2 * obs)
     if comp:
         metrics["comparison"] = comp
     metrics["code_version"] = code_version()

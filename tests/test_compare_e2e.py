@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from compare.cli import main
-from compare.report import fmt, pct
+from compare.report import COMPARISON_ROWS, RESULT_ROWS, fmt, pct
 
 meshio = pytest.importorskip("meshio")
 pv = pytest.importorskip("pyvista")
@@ -53,21 +53,22 @@ def _table(report, header):
 def test_report_numbers_equal_the_metrics(run):
     _, m, report = run
     res = _table(report, "| | radial | fem2d | observed |")
-    for label, key in (("R+ (intermediate crater radius) [m]", "crater_radius"),
-                       ("final crater radius [m]", "crater_radius_final"),
-                       ("breakdown time [s]", "breakdown_time"),
-                       ("apex velocity at breakdown [m/s]", "apex_velocity"),
-                       ("wall time [s]", "wall_time")):
+    assert len(res) >= len(RESULT_ROWS)
+    for label, key, okey in RESULT_ROWS:
         assert res[label][0] == fmt(m["radial"][key]), label
         assert res[label][1] == fmt(m["fem2d"][key]), label
-    assert res["R+ (intermediate crater radius) [m]"][2] == fmt(m["observed"]["crater_radius"])
+        if okey:
+            assert res[label][2] == fmt(m["observed"].get(okey)), label
     comp = _table(report, "| quantity | value |")
     c = m["comparison"]
-    assert comp["R+: radial vs fem2d"][0] == pct(c["crater_radius_rel_diff"])
-    assert comp["final radius: radial vs observed"][0] == pct(c["radial_vs_observed_rel_diff"])
-    assert comp["dome profile, largest max difference / H (H/6, H/3, H/2)"][0] == \
-        fmt(c["dome_profile_max_diff_over_H"])
-    assert comp["speed-up (fem2d wall time / radial wall time)"][0] == fmt(c["speedup"])
+    shown = 0
+    for label, key, kind in COMPARISON_ROWS:
+        if key in c:
+            assert comp[label][0] == (pct(c[key]) if kind == "pct" else fmt(c[key])), label
+            shown += 1
+        else:
+            assert label not in comp
+    assert shown >= 10 and len(comp) == shown
     prof = _table(report, "| matched at | max / H |")
     assert set(prof) == set(c["profiles"])
     for lab, d in c["profiles"].items():
