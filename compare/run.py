@@ -11,6 +11,7 @@ import math
 import os
 import platform
 import shutil
+import sys
 import tempfile
 import time as _time
 from pathlib import Path
@@ -77,8 +78,11 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=
     try:
         metrics = _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve)
         _swap(tmp, out)
-    except BaseException:
+    except BaseException as e:
         shutil.rmtree(tmp, ignore_errors=True)
+        kept = "its previous contents are unchanged" if out.exists() else "nothing was written"
+        why = "interrupted" if isinstance(e, KeyboardInterrupt) else "the run did not finish"
+        print(f"{out}: {why}; {kept}", file=sys.stderr)
         raise
     echo(f"wrote {out}/: " + ", ".join(sorted(p.name for p in out.iterdir() if p.suffix != ".vtu"))
          + f" and {sum(1 for p in out.iterdir() if p.suffix == '.vtu')} .vtu files")

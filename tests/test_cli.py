@@ -76,3 +76,19 @@ def test_convergence_refuses_a_kept_run_of_another_scene(tmp_path):
     code, _, err = run_cli("convergence", "sand-404", "--cells", "25", "--resolutions", "coarse", "--reuse",
                            "--out", str(out))
     assert code == 2 and "fem2d_coarse.json" in err and "another scene" in err
+
+
+def test_interrupted_run_leaves_the_old_outputs(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "o"
+    assert main(["run", "sand-404", "--only", "radial", "--cells", "50", "--out", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def interrupt(*a, **k):
+        raise KeyboardInterrupt
+    import compare.vtk as V
+    monkeypatch.setattr(V, "write_radial_series", interrupt)
+    assert main(["run", "sand-404", "--only", "radial", "--cells", "100", "--out", str(out)]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "previous contents are unchanged" in err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == ["o"]            # no temporary folder left
