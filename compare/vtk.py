@@ -47,7 +47,7 @@ def fem_frame_mesh(frame):
     t = frame["t"]
     # triangle6 connectivity: the 3 vertices, then the mid-side nodes of edges (0,1), (1,2), (2,0)
     from skfem import MeshTri
-    m = MeshTri(dl[:, :nv], t, sort_t=False)
+    m = MeshTri(np.ascontiguousarray(dl[:, :nv]), np.ascontiguousarray(t), sort_t=False)
     t2f = m.t2f                        # facets of each element, in skfem's local order
     f = m.facets
     mids = np.empty((3, t.shape[1]), dtype=np.int64)
