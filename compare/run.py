@@ -105,7 +105,7 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
     from . import figures as figs
     from .match import compare_results, empirical_ejecta, glasstone_radius, heap_at
     from .report import render
-    from .vtk import write_fem_series, write_profile, write_radial_series
+    from .vtk import write_profile, write_radial_series
     v = scene.values
     H = v["charge.depth"]
     metrics = {"scene": scene.name}
@@ -201,11 +201,7 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
         x, z = final_surface(rr, H, v["medium.friction"])
         write_profile(tmp / "radial_crater.vtu", x, z, {"height": z})
     if ff is not None:
-        frames = list(ff.frames)
-        if ff.breakdown_fields is not None:
-            frames.append(ff.breakdown_fields)
-        frames.sort(key=lambda fr: fr["time"])
-        write_fem_series(frames, tmp, "fem2d")
+        ff.write_vtk(tmp, "fem2d")
         x, z = final_surface(ff, H, v["medium.friction"])
         write_profile(tmp / "fem2d_crater.vtu", x, z, {"height": z})
     # -- metrics, report, scene ----------------------------------------------------------------

@@ -104,6 +104,16 @@ class FemResult:
                 "theta_plus_deg": math.degrees(self.theta_plus), "apex_rise": float(self.apex_rise),
                 "min_angle_deg": float(self.min_angle_deg), "min_jacobian_ratio": float(self.min_jacobian_ratio)}
 
+    def write_vtk(self, folder, stem="fem2d"):
+        """Write the frames (the asked frame_times, then the state at breakdown) as
+        folder/stem_NNNN.vtu with velocity, pressure, sqrt(J2), plastic strain, the yielding
+        flag and the initial position, and folder/stem.pvd with their times; returns the .pvd.
+        Nothing is written unless asked: this is the only writer of fem2d."""
+        from compare.vtk import write_fem_series          # one VTK writer for the project
+        frames = list(self.frames) + ([self.breakdown_fields] if self.breakdown_fields is not None else [])
+        frames.sort(key=lambda fr: fr["time"])
+        return write_fem_series(frames, folder, stem)
+
     def summary(self) -> str:
         H = self.scene["charge.depth"]
         lines = [

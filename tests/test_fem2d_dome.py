@@ -87,3 +87,15 @@ def test_persistent_step_failure_ends_the_run_with_a_message(monkeypatch):
     note = " ".join(r.notes)
     assert f"step {r.steps + 1}" in note and "t = " in note and "failed after 10 cuts" in note
     assert r.crater_radius == 0.0
+
+
+def test_vtk_written_only_when_asked(sand, tmp_path):
+    meshio = pytest.importorskip("meshio")
+    assert not list(tmp_path.iterdir())
+    pvd = sand.write_vtk(tmp_path / "v")
+    files = sorted((tmp_path / "v").glob("fem2d_*.vtu"))
+    assert pvd.exists() and len(files) == len(sand.frames) + 1
+    m = meshio.read(files[-1])
+    assert {"velocity", "pressure", "initial_position"} <= set(m.point_data)
+    assert {"sqrtJ2", "plastic_strain", "yielding"} <= set(m.cell_data)
+    assert f'timestep="{float(sand.history["time"][-1])!r}"' in pvd.read_text()
