@@ -113,7 +113,8 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
     notes = []
     # the radial model first (fast): its breakdown time sets the common output times
     radial.solve(scene, cells=cells)                     # loads the compiled kernel
-    probe = radial.solve(scene, cells=cells)
+    probes = [radial.solve(scene, cells=cells) for _ in range(5)]
+    probe = sorted(probes, key=lambda r: r.wall_time)[2]  # the median wall time of five plain solves
     tb = probe.breakdown_time
     profile_times = [round(f * tb, 12) for f in (0.25, 0.5, 0.75)]
     frame_times = list(np.linspace(0.0, tb, N_FRAMES))
@@ -121,7 +122,7 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
         t0 = _time.perf_counter()
         r = radial.solve(scene, cells=cells, history=True, profiles=True, profile_times=profile_times,
                          frame_times=frame_times, heap=True)
-        r.wall_time = probe.wall_time            # the speed of the plain solve, outputs aside
+        r.wall_time = probe.wall_time            # the speed of the plain solve (median of 5), outputs aside
         echo(r.summary())
         metrics["radial"] = r.metrics()
         results["radial"] = r
