@@ -3,6 +3,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from compare.cli import main
@@ -92,3 +93,17 @@ def test_interrupted_run_leaves_the_old_outputs(tmp_path, monkeypatch, capsys):
     assert "interrupted" in err and "previous contents are unchanged" in err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert [p.name for p in tmp_path.iterdir()] == ["o"]            # no temporary folder left
+
+
+def test_radial_vtk_revolved_into_3d(tmp_path):
+    meshio = pytest.importorskip("meshio")
+    pv = pytest.importorskip("pyvista")
+    out = tmp_path / "r"
+    assert main(["run", "sand-404", "--only", "radial", "--cells", "40", "--revolve", "12", "--out", str(out)]) == 0
+    frames = sorted(out.glob("radial_0*.vtu"))
+    m = meshio.read(frames[-1])
+    assert m.cells[0].type == "hexahedron" and {"v_r", "tau0", "pressure"} <= set(m.point_data)
+    z = m.points[:, 2]
+    assert np.ptp(m.points[:, 1]) > 0 and np.ptp(z) > 0                 # a solid of revolution, not a plane
+    reader = pv.get_reader(str(out / "radial.pvd"))
+    assert len(reader.time_values) == len(frames)
