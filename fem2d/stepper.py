@@ -461,7 +461,9 @@ class Simulation:
         if su.gas:
             name, p10, gam = su.gas
             V = W[name]
-            R.append([(p1 - p10 * (st.V1_0 / V) ** gam) / p10])
+            # a Newton iterate that turns the cavity inside out gets a huge residual, so that the
+            # iteration backtracks from it (or the step fails and is cut) rather than go on with NaN
+            R.append([(p1 - p10 * (st.V1_0 / V) ** gam) / p10 if V > 0.0 else 1e30])
         R = np.concatenate(R)
         # force scale: loads, gravity and the internal (and inertial) forces they balance
         fu = free[:Nu]
