@@ -140,7 +140,16 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _terminate(signum, frame):
+    raise KeyboardInterrupt            # SIGTERM cleans up as Ctrl-C does (no half-written output)
+
+
 def main(argv=None) -> int:
+    import signal
+    try:
+        signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:                 # not in the main thread (a caller's worker): leave it
+        pass
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

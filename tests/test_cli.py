@@ -107,3 +107,20 @@ def test_radial_vtk_revolved_into_3d(tmp_path):
     assert np.ptp(m.points[:, 1]) > 0 and np.ptp(z) > 0                 # a solid of revolution, not a plane
     reader = pv.get_reader(str(out / "radial.pvd"))
     assert len(reader.time_values) == len(frames)
+
+
+def test_sigterm_leaves_no_partial_folder(tmp_path):
+    import signal
+    import time
+    out = tmp_path / "o"
+    p = subprocess.Popen([sys.executable, "-m", "compare.cli", "run", "sand-404", "--resolution", "coarse",
+                          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    for _ in range(600):                                   # until the run has made its temporary folder
+        if any(q.name.startswith(".o.part-") for q in tmp_path.iterdir()):
+            break
+        time.sleep(0.05)
+    time.sleep(1.0)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130 and "interrupted" in err and "nothing was written" in err
+    assert list(tmp_path.iterdir()) == []
