@@ -32,6 +32,11 @@ def code_version() -> dict:
             "numpy": numpy.__version__, "numba": numba.__version__}
 
 
+def _have(module: str) -> bool:
+    import importlib.util
+    return importlib.util.find_spec(module) is not None
+
+
 def fem2d_available() -> bool:
     """fem2d needs the extra `fem` (scikit-fem, scipy, meshio)."""
     try:
@@ -173,38 +178,46 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
     rr, ff = results.get("radial"), results.get("fem2d")
     title = f"{scene.name}: {scene.title}"
     fig = {}
-    if pairs:
-        fig["profiles"] = (figs.profiles(pairs, H, tmp / "profiles.png", title).name,
-                           "Dome profiles of both models at apex rises H/6, H/3, H/2 over the initial ground")
-    fig["histories"] = (figs.histories(rr, ff, H, tmp / "histories.png", title).name,
-                        "Apex rise and apex velocity against time")
-    fig["pressure"] = (figs.pressure(rr, ff, tmp / "pressure.png", title).name, "Cavity pressure against time")
-    bars = []
-    for res, col, name in ((rr, figs.RAD, "radial"), (ff, figs.FEM, "fem2d")):
-        if res is not None:
-            bars += [(f"{name} R+", res.crater_radius, col), (f"{name} final", res.crater_radius_final, col)]
-    if obs:
-        bars.append(("observed", obs, figs.OBS))
-    if gl is not None:
-        bars.append((f"Glasstone ({curve})", gl, "#7f7f7f"))
-    fig["craters"] = (figs.craters(bars, tmp / "craters.png", title).name, "Crater radii")
-    D_ref = v["observed.crater_depth"]
-    fig["heap"] = (figs.heap(rr, ff, obs or (rr or ff).crater_radius_final, D_ref, tmp / "heap.png", title).name,
-                   "Ejecta heap thickness against distance, with the empirical law 0.9 D (R/r)^3.86 beyond 1.8 R "
-                   "(observed R and D where the scene has them)")
-    if ff is not None and ff.breakdown_fields is not None:
-        p, how = figs.fem_field(ff, tmp / "fem2d_breakdown.png", f"{scene.name}: fem2d at breakdown", H)
-        fig["fem_field"] = (p.name, f"The finite-element medium at breakdown, coloured by the accumulated plastic "
-                                    f"shear strain on a log scale ({how})")
+    if _have("matplotlib"):
+        if pairs:
+            fig["profiles"] = (figs.profiles(pairs, H, tmp / "profiles.png", title).name,
+                               "Dome profiles of both models at apex rises H/6, H/3, H/2 over the initial ground")
+        fig["histories"] = (figs.histories(rr, ff, H, tmp / "histories.png", title).name,
+                            "Apex rise and apex velocity against time")
+        fig["pressure"] = (figs.pressure(rr, ff, tmp / "pressure.png", title).name, "Cavity pressure against time")
+        bars = []
+        for res, col, name in ((rr, figs.RAD, "radial"), (ff, figs.FEM, "fem2d")):
+            if res is not None:
+                bars += [(f"{name} R+", res.crater_radius, col), (f"{name} final", res.crater_radius_final, col)]
+        if obs:
+            bars.append(("observed", obs, figs.OBS))
+        if gl is not None:
+            bars.append((f"Glasstone ({curve})", gl, "#7f7f7f"))
+        fig["craters"] = (figs.craters(bars, tmp / "craters.png", title).name, "Crater radii")
+        D_ref = v["observed.crater_depth"]
+        fig["heap"] = (figs.heap(rr, ff, obs or (rr or ff).crater_radius_final, D_ref, tmp / "heap.png", title).name,
+                       "Ejecta heap thickness against distance, with the empirical law 0.9 D (R/r)^3.86 beyond 1.8 R "
+                       "(observed R and D where the scene has them)")
+        if ff is not None and ff.breakdown_fields is not None:
+            p, how = figs.fem_field(ff, tmp / "fem2d_breakdown.png", f"{scene.name}: fem2d at breakdown", H)
+            fig["fem_field"] = (p.name, f"The finite-element medium at breakdown, coloured by the accumulated plastic "
+                                        f"shear strain on a log scale ({how})")
+    else:
+        notes.append("figures not drawn: matplotlib is not installed (pip install '.[viz]')")
+        echo(f"note: {notes[-1]}")
     # -- VTK -------------------------------------------------------------------------------
-    if rr is not None:
-        write_radial_series(rr.theta, rr.frames, H, tmp, "radial", revolve=revolve)
-        x, z = final_surface(rr, H, v["medium.friction"])
-        write_profile(tmp / "radial_crater.vtu", x, z, {"height": z})
-    if ff is not None:
-        ff.write_vtk(tmp, "fem2d")
-        x, z = final_surface(ff, H, v["medium.friction"])
-        write_profile(tmp / "fem2d_crater.vtu", x, z, {"height": z})
+    if _have("meshio"):
+        if rr is not None:
+            write_radial_series(rr.theta, rr.frames, H, tmp, "radial", revolve=revolve)
+            x, z = final_surface(rr, H, v["medium.friction"])
+            write_profile(tmp / "radial_crater.vtu", x, z, {"height": z})
+        if ff is not None:
+            ff.write_vtk(tmp, "fem2d")
+            x, z = final_surface(ff, H, v["medium.friction"])
+            write_profile(tmp / "fem2d_crater.vtu", x, z, {"height": z})
+    else:
+        notes.append("VTK not written: meshio is not installed (pip install '.[viz]')")
+        echo(f"note: {notes[-1]}")
     # -- metrics, report, scene ----------------------------------------------------------------
     write_json(tmp / "metrics.json", metrics)
     atomic_write_text(tmp / "report.md", render(metrics, fig, notes))

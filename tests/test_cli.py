@@ -124,3 +124,14 @@ def test_sigterm_leaves_no_partial_folder(tmp_path):
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130 and "interrupted" in err and "nothing was written" in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_run_without_the_viz_extra_writes_metrics_and_report(tmp_path, monkeypatch, capsys):
+    import compare.run as R
+    real = R._have
+    monkeypatch.setattr(R, "_have", lambda m: False if m in ("matplotlib", "meshio") else real(m))
+    out = tmp_path / "o"
+    assert main(["run", "sand-404", "--only", "radial", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "report.md", "scene.toml"]
+    assert "matplotlib is not installed" in (out / "report.md").read_text()
+    assert "pip install '.[viz]'" in capsys.readouterr().out
