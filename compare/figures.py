@@ -164,7 +164,8 @@ def _fem_field_pyvista(fr, path, title, H):
     gp = np.asarray(grid.cell_data["plastic_strain"], float)
     grid.cell_data["log10 plastic strain"] = np.log10(np.maximum(gp, 1e-3))
     top = float(np.log10(max(np.max(gp), 1e-2))) if gp.size else 0.0
-    p.add_mesh(grid, scalars="log10 plastic strain", cmap="viridis", show_edges=True, edge_color="#444444",
+    p.add_mesh(grid, scalars="log10 plastic strain", cmap="viridis", show_edges=grid.n_cells < 3000,
+               edge_color="#444444",
                line_width=0.3, clim=(-3.0, top),
                scalar_bar_args=dict(title="log10 plastic strain\n(-3: elastic)", vertical=True,
                                     position_x=0.86, position_y=0.2, height=0.6, width=0.05,
