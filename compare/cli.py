@@ -114,8 +114,8 @@ def cmd_convergence(args) -> int:
     from .run import fem2d_available
     scene = load_scene(args.scene)
     if args.resolutions and not fem2d_available():
-        raise UsageError("compare convergence: the finite-element reference needs the extra 'fem' "
-                         "(pip install '.[fem]'); use --resolutions none without it")
+        raise UsageError("compare convergence: the finite-element reference needs scipy, scikit-fem and meshio "
+                         "(pip install the project again); use --resolutions none without them")
     order = {r: i for i, r in enumerate(RESOLUTIONS)}
     out = args.out if args.out is not None else Path("runs") / scene.name / "convergence"
     run_convergence(scene, out, cells=tuple(sorted(set(args.cells))),

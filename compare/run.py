@@ -73,9 +73,9 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=
     want_fem = only in (None, "fem2d")
     if want_fem and not fem2d_available():
         if only == "fem2d":
-            raise UsageError("compare run --only fem2d: the finite-element reference needs the extra 'fem' "
-                             "(pip install '.[fem]'); use --only radial without it")
-        echo("note: the finite-element reference is not installed (pip install '.[fem]'): "
+            raise UsageError("compare run --only fem2d: the finite-element reference needs scipy, scikit-fem and meshio "
+                             "(pip install the project again); use --only radial without them")
+        echo("note: the finite-element reference's packages (scipy, scikit-fem, meshio) are missing: "
              "running the radial model only")
         want_fem = False
     out.parent.mkdir(parents=True, exist_ok=True)
