@@ -8,14 +8,7 @@ import math
 import sys
 from pathlib import Path
 
-
-def order(v):
-    if len(v) < 3:
-        return None
-    d1, d2 = v[1] - v[0], v[2] - v[1]
-    if d1 == 0 or d2 == 0 or d1 * d2 < 0:
-        return None
-    return math.log(abs(d1 / d2)) / math.log(2.0)
+from compare.convergence import observed_order as order
 
 
 def main(folders):
