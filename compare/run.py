@@ -2,8 +2,12 @@
 report.md with its figures, VTK series for ParaView and the resolved scene.
 
 Everything is written into a fresh folder beside the output folder and moved into place when
-the run is complete, so a failed or interrupted run never leaves a half-written output folder
-(the previous one, if any, stays as it was).
+the run is complete, so a failed run never leaves a half-written output folder (the previous
+one, if any, stays as it was). Ctrl-C (or SIGTERM) during the finite-element run keeps what was
+computed: the radial outputs, the fem2d frames up to the last finished step with a .pvd
+listing only them, and metrics.json with "complete": false; it goes in place of the output
+folder, or beside it as <out>.incomplete/ when the folder holds a finished run. A second
+interrupt while writing leaves nothing.
 """
 from __future__ import annotations
 
@@ -82,6 +86,8 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.part-", dir=out.parent))
     try:
         metrics = _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve)
+        if not metrics["complete"] and _holds_complete_run(out):
+            out = out.with_name(out.name + ".incomplete")   # never replace a finished run by an unfinished one
         _swap(tmp, out)
     except BaseException as e:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -91,7 +97,19 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=
         raise
     echo(f"wrote {out}/: " + ", ".join(sorted(p.name for p in out.iterdir() if p.suffix != ".vtu"))
          + f" and {sum(1 for p in out.iterdir() if p.suffix == '.vtu')} .vtu files")
+    if not metrics["complete"]:
+        print(f"{out}: interrupted ({metrics['interrupted']}); the finished frames are kept and metrics.json "
+              "says \"complete\": false", file=sys.stderr)
+        raise KeyboardInterrupt
     return metrics
+
+
+def _holds_complete_run(out: Path) -> bool:
+    import json
+    try:
+        return json.loads((out / "metrics.json").read_text()).get("complete", True) is not False
+    except (OSError, ValueError):
+        return out.exists() and any(out.iterdir())
 
 
 def _swap(tmp: Path, out: Path):
@@ -137,10 +155,16 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
         for t, st in r.frames:
             st["p1"] = float(np.interp(t, r.history["time"], r.history["cavity_pressure"]))
             st["p2"] = v["ambient.pressure"]
+    interrupted = None
     if want_fem:
         import fem2d
-        f = fem2d.solve(scene, resolution=resolution, profile_times=profile_times,
-                        frame_times=list(np.linspace(0.0, 1.5 * tb, N_FRAMES)))
+        try:
+            f = fem2d.solve(scene, resolution=resolution, profile_times=profile_times,
+                            frame_times=list(np.linspace(0.0, 1.5 * tb, N_FRAMES)))
+        except fem2d.Interrupted as e:          # keep what was computed, marked incomplete
+            f = e.result
+            interrupted = f"fem2d stopped at t = {f.breakdown_time:.6g} s after {f.steps} steps"
+            echo(f"interrupted: {interrupted}; writing what was computed")
         echo(f.summary())
         metrics["fem2d"] = f.metrics()
         results["fem2d"] = f
@@ -153,13 +177,15 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
     comp = {}
     pairs = []
     for name in ("radial", "fem2d"):
-        if name in metrics and obs:
+        if name in metrics and obs and not (name == "fem2d" and interrupted):
             comp[f"{name}_vs_observed_rel_diff"] = metrics[name]["crater_radius_final"] / obs - 1.0
     curve = v.get("medium.glasstone_curve")
     gl = glasstone_radius(curve, v["charge.energy"], H) if curve else None
     if gl is not None:
         comp["glasstone_radius"] = gl
-    if "radial" in results and "fem2d" in results:
+    if interrupted:
+        notes.insert(0, f"INCOMPLETE: interrupted ({interrupted}); no fem2d crater, heap or comparison")
+    if "radial" in results and "fem2d" in results and not interrupted:
         c, pairs = compare_results(results["radial"], results["fem2d"], scene)
         comp.update(c)
     # the heap at twice the crater radius against the empirical ejecta law (where the scene
@@ -168,14 +194,20 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
     if obs and D_obs:
         comp["empirical_heap_at_2R"] = float(empirical_ejecta(2 * obs, obs, D_obs))
         for name, res in results.items():
+            if name == "fem2d" and interrupted:
+                continue
             comp[f"{name}_heap_at_2R"] = heap_at(res, 2 * obs, 0.2 * obs)
     if comp:
         metrics["comparison"] = comp
+    metrics["complete"] = interrupted is None
+    if interrupted:
+        metrics["interrupted"] = interrupted
     metrics["code_version"] = code_version()
     metrics["scene_file"] = scene.path
     metrics["resolved_scene"] = scene.to_dict()
     # -- figures ---------------------------------------------------------------------------
     rr, ff = results.get("radial"), results.get("fem2d")
+    ff_done = None if interrupted else ff        # an unfinished fem2d run has no crater or heap
     title = f"{scene.name}: {scene.title}"
     fig = {}
     if _have("matplotlib"):
@@ -186,7 +218,7 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
                             "Apex rise and apex velocity against time")
         fig["pressure"] = (figs.pressure(rr, ff, tmp / "pressure.png", title).name, "Cavity pressure against time")
         bars = []
-        for res, col, name in ((rr, figs.RAD, "radial"), (ff, figs.FEM, "fem2d")):
+        for res, col, name in ((rr, figs.RAD, "radial"), (ff_done, figs.FEM, "fem2d")):
             if res is not None:
                 bars += [(f"{name} R+", res.crater_radius, col), (f"{name} final", res.crater_radius_final, col)]
         if obs:
@@ -195,10 +227,10 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
             bars.append((f"Glasstone ({curve})", gl, "#7f7f7f"))
         fig["craters"] = (figs.craters(bars, tmp / "craters.png", title).name, "Crater radii")
         D_ref = v["observed.crater_depth"]
-        fig["heap"] = (figs.heap(rr, ff, obs or (rr or ff).crater_radius_final, D_ref, tmp / "heap.png", title).name,
+        fig["heap"] = (figs.heap(rr, ff_done, obs or (rr or ff).crater_radius_final, D_ref, tmp / "heap.png", title).name,
                        "Ejecta heap thickness against distance, with the empirical law 0.9 D (R/r)^3.86 beyond 1.8 R "
                        "(observed R and D where the scene has them)")
-        if ff is not None and ff.breakdown_fields is not None:
+        if ff_done is not None and ff.breakdown_fields is not None:
             p, how = figs.fem_field(ff, tmp / "fem2d_breakdown.png", f"{scene.name}: fem2d at breakdown", H)
             fig["fem_field"] = (p.name, f"The finite-element medium at breakdown, coloured by the accumulated plastic "
                                         f"shear strain on a log scale ({how})")
@@ -212,9 +244,10 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
             x, z = final_surface(rr, H, v["medium.friction"])
             write_profile(tmp / "radial_crater.vtu", x, z, {"height": z})
         if ff is not None:
-            ff.write_vtk(tmp, "fem2d")
-            x, z = final_surface(ff, H, v["medium.friction"])
-            write_profile(tmp / "fem2d_crater.vtu", x, z, {"height": z})
+            ff.write_vtk(tmp, "fem2d")                  # interrupted: the frames up to the last finished step
+            if ff_done is not None:
+                x, z = final_surface(ff, H, v["medium.friction"])
+                write_profile(tmp / "fem2d_crater.vtu", x, z, {"height": z})
     else:
         notes.append("VTK not written: meshio is not installed (pip install '.[viz]')")
         echo(f"note: {notes[-1]}")

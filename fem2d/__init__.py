@@ -12,7 +12,7 @@ benchmarks against known answers (python -m fem2d.verify).
     r = fem2d.solve("sand-404", resolution="coarse")
     r.outcome, r.crater_radius, r.breakdown_time, r.volume_drift, r.dofs
 """
-from .dome import PRESETS, FemResult, solve
+from .dome import OUTCOMES, PRESETS, FemResult, Interrupted, solve
 from .stepper import Material, Setup, Simulation, StepFailed
 
-__all__ = ["solve", "PRESETS", "FemResult", "Material", "Setup", "Simulation", "StepFailed"]
+__all__ = ["solve", "PRESETS", "FemResult", "Interrupted", "OUTCOMES", "Material", "Setup", "Simulation", "StepFailed"]

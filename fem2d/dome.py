@@ -36,7 +36,29 @@ from radial.solver import Profile
 from .mesh import RayMeshSpec, quality, ray_mesh
 from .stepper import Material, Setup, Simulation, StepFailed, dof_positions
 
-__all__ = ["PRESETS", "solve", "FemResult"]
+__all__ = ["PRESETS", "solve", "FemResult", "Interrupted", "OUTCOMES"]
+
+# the outcome words of fem2d.solve: the radial model's (radial.OUTCOMES), and one more
+OUTCOMES = {
+    "ejection": "the dome reached the breakdown rise and material was thrown out (R+ > 0)",
+    "fallback": "the dome reached the breakdown rise but no material passes (5.1): R+ = 0",
+    "camouflet": "the apex stopped rising before breakdown: no ejection, R+ = 0",
+    "timeout": "the dome was still rising below the breakdown rise at max_time: R+ = 0",
+    "step_limit": "max_steps were taken before breakdown: R+ = 0",
+    "failed": "a step failed after 10 cuts of dt (Newton or an inverted element): R+ = 0, "
+              "the last good state kept",
+    "interrupted": "stopped by Ctrl-C or SIGTERM: R+ = 0, the last finished step kept",
+}
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C (or SIGTERM through the CLI) during fem2d.solve: a KeyboardInterrupt that carries
+    the result up to the last finished step (``.result``, outcome "interrupted") so that a
+    caller can keep its frames."""
+
+    def __init__(self, result):
+        super().__init__(f"fem2d interrupted at t = {result.breakdown_time:.6g} s after {result.steps} steps")
+        self.result = result
 
 # mesh presets: lines reaching the surface, lines below, and the growth of the layers outwards
 # from square cells at the cavity; each preset halves every element of the last (the growth
@@ -357,87 +379,102 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     worst = fresh                  # the worst element quality met over the run (every step is checked)
     cuts = 0
     prev = None
+    good = None
+    interrupted = False
     while outcome is None:
-        st = sim.state
-        z_now, w_now = apex(st)
-        if steps >= max_steps:
-            outcome = "step_limit"
-            notes.append(f"max_steps = {max_steps} reached at t = {st.t:.4g} s")
-            break
-        if st.t >= t_max:
-            outcome = "timeout"
-            notes.append(f"max_time = {t_max:.4g} s reached before breakdown")
-            break
-        dt_step = min(dt, t_max - st.t)
-        hit = None
-        if times and st.t + dt_step >= times[0] - 1e-15 * max(1.0, st.t):
-            dt_step = max(times[0] - st.t, 1e-9 * t_char)
-            hit = times.pop(0)
-        saved = sim.state
         try:
-            info = sim.step(dt_step)
-        except StepFailed as e:
-            sim.state = saved
-            cuts += 1
-            if cuts > 10:
-                outcome = "failed"
-                notes.append(f"the step at t = {st.t:.6g} s (step {steps + 1}) failed after 10 cuts of dt: {e}")
+            # the last finished step: what an interrupt keeps
+            good = (sim, sim.state, prev, steps, remeshes, len(profiles), len(frames), list(times), krise, len(notes))
+            st = sim.state
+            z_now, w_now = apex(st)
+            if steps >= max_steps:
+                outcome = "step_limit"
+                notes.append(f"max_steps = {max_steps} reached at t = {st.t:.4g} s")
                 break
-            dt *= 0.5
-            if hit is not None:
-                times.insert(0, hit)
-            continue
-        cuts = 0
-        steps += 1
-        prev = saved
-        record(sim)
-        hist["dt"].append(dt_step)
-        hist["newton"].append(info["iterations"])
-        stn = sim.state
-        z_new, w_new = apex(stn)
-        # outputs at apex rises and times
-        while krise < len(rise_levels) and z_new >= rise_levels[krise] > z_now - 1e-300:
-            s_ = (rise_levels[krise] - z_now) / (z_new - z_now) if z_new > z_now else 1.0
-            profiles.append(_interp_profile(prev, stn, s_, H, f"{profile_rises_label(rise_levels[krise] / H)}"))
-            krise += 1
-        if hit is not None:
-            if hit in [float(t) for t in profile_times]:
-                x, zz, _ = surface_profile(stn)
-                profiles.append(Profile(time=stn.t, rise=z_new, label=f"t={hit:g}", x=x, z=zz))
-            if hit in [float(t) for t in frame_times]:
-                frames.append(_frame(stn))
-        prog.update(z_new, stn.t, steps, remeshes)
-        if z_new >= rise_break:
-            outcome = "breakdown"
-            break
-        if w_new <= 0.0 and steps > 2:
-            outcome = "camouflet"
-            break
-        # the next step: no node of the ground surface moves more than `motion` of the length
-        # of its edges, nor a node of the cavity wall more than CAVITY_MOTION x that
-        # (benchmarks/fem2d_timestep.py)
-        lim = motion * min(_boundary_time(stn, ("surface",)), CAVITY_MOTION * _boundary_time(stn, ("cavity",)))
-        grow = 1.25 if info["iterations"] <= 10 else (1.0 if info["iterations"] <= 15 else 0.7)
-        dt = min(lim, grow * dt_step if hit is None else max(dt, dt_step))
-        # a new mesh when the elements' quality drops below the bounds and well below what a
-        # fresh mesh of the current domain had
-        ang, ratio = mesh_quality(stn)
-        worst = (min(worst[0], ang), min(worst[1], ratio))
-        if (ang < remesh_angle and ang < 0.7 * fresh[0]) or (ratio < remesh_ratio and ratio < 0.7 * fresh[1]):
+            if st.t >= t_max:
+                outcome = "timeout"
+                notes.append(f"max_time = {t_max:.4g} s reached before breakdown")
+                break
+            dt_step = min(dt, t_max - st.t)
+            hit = None
+            if times and st.t + dt_step >= times[0] - 1e-15 * max(1.0, st.t):
+                dt_step = max(times[0] - st.t, 1e-9 * t_char)
+                hit = times.pop(0)
+            saved = sim.state
             try:
-                sim = _remesh(sim, spec, preset)
-                fresh = mesh_quality(sim.state)
-                remeshes += 1
-            except Exception as e:                      # keep going on the old mesh, say so
-                notes.append(f"remeshing failed at t = {stn.t:.4g} s ({e}); continuing on the old mesh")
-                remesh_angle = -1.0
-                remesh_ratio = -1.0
+                info = sim.step(dt_step)
+            except StepFailed as e:
+                sim.state = saved
+                cuts += 1
+                if cuts > 10:
+                    outcome = "failed"
+                    notes.append(f"the step at t = {st.t:.6g} s (step {steps + 1}) failed after 10 cuts of dt: {e}")
+                    break
+                dt *= 0.5
+                if hit is not None:
+                    times.insert(0, hit)
+                continue
+            cuts = 0
+            steps += 1
+            prev = saved
+            record(sim)
+            hist["dt"].append(dt_step)
+            hist["newton"].append(info["iterations"])
+            stn = sim.state
+            z_new, w_new = apex(stn)
+            # outputs at apex rises and times
+            while krise < len(rise_levels) and z_new >= rise_levels[krise] > z_now - 1e-300:
+                s_ = (rise_levels[krise] - z_now) / (z_new - z_now) if z_new > z_now else 1.0
+                profiles.append(_interp_profile(prev, stn, s_, H, f"{profile_rises_label(rise_levels[krise] / H)}"))
+                krise += 1
+            if hit is not None:
+                if hit in [float(t) for t in profile_times]:
+                    x, zz, _ = surface_profile(stn)
+                    profiles.append(Profile(time=stn.t, rise=z_new, label=f"t={hit:g}", x=x, z=zz))
+                if hit in [float(t) for t in frame_times]:
+                    frames.append(_frame(stn))
+            prog.update(z_new, stn.t, steps, remeshes)
+            if z_new >= rise_break:
+                outcome = "breakdown"
+                break
+            if w_new <= 0.0 and steps > 2:
+                outcome = "camouflet"
+                break
+            # the next step: no node of the ground surface moves more than `motion` of the length
+            # of its edges, nor a node of the cavity wall more than CAVITY_MOTION x that
+            # (benchmarks/fem2d_timestep.py)
+            lim = motion * min(_boundary_time(stn, ("surface",)), CAVITY_MOTION * _boundary_time(stn, ("cavity",)))
+            grow = 1.25 if info["iterations"] <= 10 else (1.0 if info["iterations"] <= 15 else 0.7)
+            dt = min(lim, grow * dt_step if hit is None else max(dt, dt_step))
+            # a new mesh when the elements' quality drops below the bounds and well below what a
+            # fresh mesh of the current domain had
+            ang, ratio = mesh_quality(stn)
+            worst = (min(worst[0], ang), min(worst[1], ratio))
+            if (ang < remesh_angle and ang < 0.7 * fresh[0]) or (ratio < remesh_ratio and ratio < 0.7 * fresh[1]):
+                try:
+                    sim = _remesh(sim, spec, preset)
+                    fresh = mesh_quality(sim.state)
+                    remeshes += 1
+                except Exception as e:                      # keep going on the old mesh, say so
+                    notes.append(f"remeshing failed at t = {stn.t:.4g} s ({e}); continuing on the old mesh")
+                    remesh_angle = -1.0
+                    remesh_ratio = -1.0
+        except KeyboardInterrupt:
+            sim, sim.state, prev, steps, remeshes, n_prof, n_fr, times, krise, n_notes = good
+            del profiles[n_prof:], frames[n_fr:], notes[n_notes:]
+            for key in hist:
+                del hist[key][steps + 1:]
+            outcome = "interrupted"
+            interrupted = True
+            notes.append(f"interrupted at t = {sim.state.t:.6g} s after {steps} steps; the last finished step kept")
     prog.close()
     st = sim.state
     H_ = H
     res = _finish(scene, sim, prev, outcome, rise_break, hist, profiles, frames, notes, resolution, steps,
                   remeshes, vol0, t_start, H_)
     res.min_angle_deg, res.min_jacobian_ratio = float(worst[0]), float(worst[1])
+    if interrupted:
+        raise Interrupted(res)
     return res
 
 

@@ -187,7 +187,7 @@ def _extremes(N, r1c, r1n, r2n, dth2, want_cfl):
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
 def _shear(N, dt, mu, c, k, p1n, p2, visc, r1h, r2h, r1n, r2n, Qh, tc, tn, taulim, F, inv_dth,
-           vfac, sin_half, vol_half, want_diss):
+           vfac, sin_half, vol_half, want_diss, hyper, dtheta_half):
     """tau0 at the half nodes by (3.7), clipped by (3.8); the fluxes F = (r2^2 - r1^2) sin tau.
 
     With want_diss, returns the work of the Coulomb limit in this step: the return from the
@@ -214,7 +214,14 @@ def _shear(N, dt, mu, c, k, p1n, p2, visc, r1h, r2h, r1n, r2n, Qh, tc, tn, tauli
             # speed (3.10) of the initial state (a travel time across the cell); the stress
             # that acts, tau0 + tau_v, obeys the Coulomb limit (3.8) too, so the viscosity
             # damps elastic ringing and leaves plastic flow alone
-            tj = min(max(tj + vfac[j] * A * dQ, -lim), lim)
+            tj = min(max(tj + visc * vfac[j] * A * dQ, -lim), lim)
+        if hyper > 0.0 and 0 < j < N - 1:
+            # grid-scale viscosity: the viscous stress of the part of the shear rate that
+            # differs from its neighbours' mean (zero for smooth flow to O(dtheta^2)), not
+            # held to the Coulomb limit, so that it damps grid-scale noise in plastic flow too
+            sj = dQ * inv_dth[j]
+            sm = 0.5 * ((Qh[j] - Qh[j - 1]) * inv_dth[j - 1] + (Qh[j + 2] - Qh[j + 1]) * inv_dth[j + 1])
+            tj += hyper * vfac[j] * A * (sj - sm) * dtheta_half[j]
         F[j + 1] = (q2 * q2 - q1 * q1) * sin_half[j] * tj
     tn[N] = 0.0
     return diss / mu
@@ -260,7 +267,7 @@ def _kick(N, dt, p1n, p2, r1n, r2n, inv_rho_M, F, ftau, gcos, vh, acc, vn, atau,
 @njit(cache=True, fastmath=FAST, error_model="numpy")
 def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dtheta_half, vol_half,
              p1_0, V1_0, V_fixed, gamma, p2, rho, mu, c, k, H, rise_break, t_max, max_steps,
-             cfl, motion, dt_first, visc, has_tau, has_g,
+             cfl, motion, dt_first, visc, hyper, has_tau, has_g,
              rise_levels, rise_out, rise_time, time_levels, time_out,
              hist, want_hist, final, scal):
     """Advance the dome stage from t = 0 to breakdown, stop, t_max or max_steps.
@@ -288,9 +295,9 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
     atau_new = np.zeros(n)
     winv = 1.0 / (r1s[0] * r1s[0] * r2s[0] * r2s[0])
     vfac = np.zeros(n)
-    if visc > 0.0:
+    if visc > 0.0 or hyper > 0.0:
         for j in range(N):
-            vfac[j] = visc * math.sqrt(rho * 0.25 * (r1s[0, j] + r1s[0, j + 1]) * (r2s[0, j] + r2s[0, j + 1]) / mu)
+            vfac[j] = math.sqrt(rho * 0.25 * (r1s[0, j] + r1s[0, j + 1]) * (r2s[0, j] + r2s[0, j + 1]) / mu)
     two_pi_3 = 2.0 * math.pi / 3.0
     half_pi_rho = math.pi * rho
     # ping-pong state: separate 1D arrays (c: current, n: next), swapped after each step
@@ -388,7 +395,7 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
         # --- tangential stress: (3.7), then the Coulomb limit (3.8) ------------------------
         if has_tau:
             dplast += _shear(N, dt, mu, c, k, p1n, p2, visc, r1h, r2h, r1n, r2n, Qh, tc, tn, taulim, F,
-                             inv_dth, vfac, sin_half, vol_half, want_hist)
+                             inv_dth, vfac, sin_half, vol_half, want_hist, hyper, dtheta_half)
             min_dt2 = mdt2
             tn[N] = 0.0
         # --- new acceleration (3.6) and the second kick -----------------------------------

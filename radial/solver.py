@@ -119,11 +119,13 @@ def cfl_limit(visc: float) -> float:
     return 0.85 * (math.sqrt(1.0 + 4.0 * visc * visc) - 2.0 * visc)
 
 
-def _check_options(cells, cfl, motion, max_steps, visc):
+def _check_options(cells, cfl, motion, max_steps, visc, hyper=0.0):
     if isinstance(cells, bool) or not isinstance(cells, (int, np.integer)) or not 2 <= cells <= 10**6:
         raise SolverOptionError(f"cells = {cells!r}: it must be an integer from 2 to 1000000")
     if not (isinstance(visc, (int, float)) and 0 <= visc <= 0.5):
         raise SolverOptionError(f"visc = {visc!r}: it must be a number in [0, 0.5]")
+    if not (isinstance(hyper, (int, float)) and 0 <= hyper <= 0.5):
+        raise SolverOptionError(f"hyper = {hyper!r}: it must be a number in [0, 0.5]")
     if not (isinstance(cfl, (int, float)) and 0 < cfl <= cfl_limit(visc)):
         raise SolverOptionError(f"cfl = {cfl!r}: it must be a number in (0, {cfl_limit(visc):.3f}] "
                                 f"(the stability limit with visc = {visc:g})")
@@ -135,7 +137,7 @@ def _check_options(cells, cfl, motion, max_steps, visc):
 
 def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = False,
           profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(), frame_times=(),
-          heap: bool = False, heap_bins: int = 400, cfl: float = 0.75, motion: float = 0.003, visc: float = 0.05, grid: str = "wave",
+          heap: bool = False, heap_bins: int = 400, cfl: float = 0.75, motion: float = 0.003, visc: float = 0.05, hyper: float = 0.01, grid: str = "wave",
           max_steps: int = 20_000_000) -> RadialResult:
     """Run the radial model on a scene (a Scene, a shipped scene's name or a path).
 
@@ -148,7 +150,7 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
     """
     t_start = _time.perf_counter()
     scene = load_scene(scene)
-    _check_options(cells, cfl, motion, max_steps, visc)
+    _check_options(cells, cfl, motion, max_steps, visc, hyper)
     if grid not in GRIDS:
         raise SolverOptionError(f"grid = {grid!r}: it must be one of {', '.join(GRIDS)}")
     v = scene.values
@@ -227,7 +229,7 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
 
     status = K.run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth, vol_half,
                         p1_0, V1_0, V_fixed, gamma, p2, rho, mu, c, k, H, rise_break, t_max,
-                        int(max_steps), float(cfl), float(motion), dt_first, float(visc), has_tau, has_g,
+                        int(max_steps), float(cfl), float(motion), dt_first, float(visc), float(hyper), has_tau, has_g,
                         levels, rise_out, rise_time, tlev, time_out, hist, history, final, scal)
 
     t_end, p1_end, V1_end, rise_end, vapex_end, steps, hrows, nrise, nheld = scal

@@ -109,21 +109,52 @@ def test_radial_vtk_revolved_into_3d(tmp_path):
     assert len(reader.time_values) == len(frames)
 
 
-def test_sigterm_leaves_no_partial_folder(tmp_path):
+def _start_and_interrupt(tmp_path, out, after):
+    """`compare run sand-404 --resolution coarse`, SIGTERM `after` s into the fem2d run."""
     import signal
     import time
-    out = tmp_path / "o"
     p = subprocess.Popen([sys.executable, "-m", "compare.cli", "run", "sand-404", "--resolution", "coarse",
                           "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    for _ in range(600):                                   # until the run has made its temporary folder
-        if any(q.name.startswith(".o.part-") for q in tmp_path.iterdir()):
+    for line in p.stdout:                                   # the radial summary comes first
+        if "wall time" in line:
             break
-        time.sleep(0.05)
-    time.sleep(1.0)
+    time.sleep(after)
     p.send_signal(signal.SIGTERM)
-    _, err = p.communicate(timeout=120)
-    assert p.returncode == 130 and "interrupted" in err and "nothing was written" in err
-    assert list(tmp_path.iterdir()) == []
+    rest, err = p.communicate(timeout=300)
+    return p.returncode, rest, err
+
+
+def test_interrupt_keeps_the_finished_frames(tmp_path):
+    """Ctrl-C/SIGTERM during fem2d: the radial outputs, the fem2d frames so far with a .pvd
+    listing only them, metrics.json marked incomplete; then a second, interrupted run does not
+    replace a finished one."""
+    meshio = pytest.importorskip("meshio")
+    out = tmp_path / "o"
+    code, rest, err = _start_and_interrupt(tmp_path, out, 4.0)
+    assert code == 130 and "interrupted" in err and "Traceback" not in err, err
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["o"]         # no temporary folder left
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["complete"] is False and "fem2d stopped at t = " in m["interrupted"]
+    assert m["fem2d"]["outcome"] == "interrupted" and m["fem2d"]["crater_radius"] == 0.0
+    assert m["radial"]["outcome"] == "ejection" and "comparison" not in m or \
+        "crater_radius_rel_diff" not in m.get("comparison", {})
+    import xml.etree.ElementTree as ET
+    listed = [d.get("file") for d in ET.parse(out / "fem2d.pvd").getroot().iter("DataSet")]
+    on_disk = sorted(q.name for q in out.glob("fem2d_*.vtu"))
+    assert sorted(listed) == on_disk and len(on_disk) >= 1
+    times = [float(d.get("timestep")) for d in ET.parse(out / "fem2d.pvd").getroot().iter("DataSet")]
+    assert times == sorted(times) and times[-1] <= m["fem2d"]["breakdown_time"] + 1e-12
+    for name in on_disk:                                    # every listed frame opens
+        assert meshio.read(out / name).points.shape[0] > 0
+    assert "INCOMPLETE" in (out / "report.md").read_text()
+    # a finished run is never replaced by an unfinished one
+    done = tmp_path / "done"
+    assert main(["run", "sand-404", "--only", "radial", "--cells", "50", "--out", str(done)]) == 0
+    before = {q.name: q.read_bytes() for q in done.iterdir()}
+    code, rest, err = _start_and_interrupt(tmp_path, done, 2.0)
+    assert code == 130 and "done.incomplete" in err
+    assert {q.name: q.read_bytes() for q in done.iterdir()} == before
+    assert json.loads((tmp_path / "done.incomplete" / "metrics.json").read_text())["complete"] is False
 
 
 def test_run_without_the_viz_extra_writes_metrics_and_report(tmp_path, monkeypatch, capsys):
