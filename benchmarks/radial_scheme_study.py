@@ -53,7 +53,9 @@ def main():
             row.append(("stable" if ok else "UNSTABLE") + (" (refused)" if c > limit(visc) else ""))
         print(f"| {visc:g} | " + " | ".join(row) + f" | limit {limit(visc):.3f}")
     print("\n## 3b. the same with the grid-scale viscosity (visc 0.05)")
-    for hyper in (0.0, 0.01, 0.05):
+    print("| hyper | " + " | ".join(f"cfl {c}" for c in cfls) + " |")
+    print("|---|" + "---|" * len(cfls))
+    for hyper in (0.0, 0.6, 2.0):
         row = []
         for c in cfls:
             r = radial.solve(s, 6400, visc=0.05, hyper=hyper, cfl=c, frame_times=[0.0019])
@@ -67,7 +69,7 @@ def main():
     for name in ("schooner", "sand-404"):
         print(f"\n{name}\n\n| hyper | " + " | ".join(f"{c} cells" for c in cells) + " |")
         print("|---|" + "---|" * len(cells))
-        for hyper in (0.0, 0.001, 0.002, 0.005, 0.01, 0.05):
+        for hyper in (0.0, 0.1, 0.2, 0.3, 0.6, 1.0):
             row = []
             for c in cells:
                 r = radial.solve(name, c, hyper=hyper)

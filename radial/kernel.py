@@ -186,7 +186,7 @@ def _extremes(N, r1c, r1n, r2n, dth2, want_cfl):
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
-def _shear(N, dt, mu, c, k, p1n, p2, visc, r1h, r2h, r1n, r2n, Qh, tc, tn, taulim, F, inv_dth,
+def _shear(N, dt, mu, rho, c, k, p1n, p2, visc, r1h, r2h, r1n, r2n, Qh, tc, tn, taulim, F, inv_dth,
            vfac, sin_half, vol_half, want_diss, hyper, dtheta_half):
     """tau0 at the half nodes by (3.7), clipped by (3.8); the fluxes F = (r2^2 - r1^2) sin tau.
 
@@ -215,13 +215,18 @@ def _shear(N, dt, mu, c, k, p1n, p2, visc, r1h, r2h, r1n, r2n, Qh, tc, tn, tauli
             # that acts, tau0 + tau_v, obeys the Coulomb limit (3.8) too, so the viscosity
             # damps elastic ringing and leaves plastic flow alone
             tj = min(max(tj + visc * vfac[j] * A * dQ, -lim), lim)
-        if hyper > 0.0 and 0 < j < N - 1:
-            # grid-scale viscosity: the viscous stress of the part of the shear rate that
-            # differs from its neighbours' mean (zero for smooth flow to O(dtheta^2)), not
-            # held to the Coulomb limit, so that it damps grid-scale noise in plastic flow too
+        if hyper > 0.0 and 0 < j < N - 1 and abs(trial) > lim:
+            # grid-scale viscosity where the medium yields (docs/theory.md): a linear viscous
+            # stress rho U w, U the rays' speed |Q| / S and w the velocity jump of the part of
+            # the shear rate that differs from its neighbours' mean (zero for smooth flow to
+            # O(dtheta^2)); not held to the Coulomb limit, so it damps grid-scale noise in
+            # plastic flow, where nothing else does, and it does not scale with mu
+            sa = (Qh[j] - Qh[j - 1]) * inv_dth[j - 1]
             sj = dQ * inv_dth[j]
-            sm = 0.5 * ((Qh[j] - Qh[j - 1]) * inv_dth[j - 1] + (Qh[j + 2] - Qh[j + 1]) * inv_dth[j + 1])
-            tj += hyper * vfac[j] * A * (sj - sm) * dtheta_half[j]
+            sb = (Qh[j + 2] - Qh[j + 1]) * inv_dth[j + 1]
+            Sm = q1 * q1 + q1 * q2 + q2 * q2
+            U = 0.5 * (abs(Qh[j]) + abs(Qh[j + 1])) / Sm
+            tj += hyper * rho * U * (sj - 0.5 * (sa + sb)) * dtheta_half[j] / Sm * 3.0
         F[j + 1] = (q2 * q2 - q1 * q1) * sin_half[j] * tj
     tn[N] = 0.0
     return diss / mu
@@ -394,7 +399,7 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
             break
         # --- tangential stress: (3.7), then the Coulomb limit (3.8) ------------------------
         if has_tau:
-            dplast += _shear(N, dt, mu, c, k, p1n, p2, visc, r1h, r2h, r1n, r2n, Qh, tc, tn, taulim, F,
+            dplast += _shear(N, dt, mu, rho, c, k, p1n, p2, visc, r1h, r2h, r1n, r2n, Qh, tc, tn, taulim, F,
                              inv_dth, vfac, sin_half, vol_half, want_hist, hyper, dtheta_half)
             min_dt2 = mdt2
             tn[N] = 0.0

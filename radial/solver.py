@@ -123,9 +123,9 @@ def _check_options(cells, cfl, motion, max_steps, visc, hyper=0.0):
     if isinstance(cells, bool) or not isinstance(cells, (int, np.integer)) or not 2 <= cells <= 10**6:
         raise SolverOptionError(f"cells = {cells!r}: it must be an integer from 2 to 1000000")
     if not (isinstance(visc, (int, float)) and 0 <= visc <= 0.5):
-        raise SolverOptionError(f"visc = {visc!r}: it must be a number in [0, 0.5]")
-    if not (isinstance(hyper, (int, float)) and 0 <= hyper <= 0.5):
-        raise SolverOptionError(f"hyper = {hyper!r}: it must be a number in [0, 0.5]")
+        raise SolverOptionError(f"visc = {visc!r}: it must be a number in [0, 10]")
+    if not (isinstance(hyper, (int, float)) and 0 <= hyper <= 10):
+        raise SolverOptionError(f"hyper = {hyper!r}: it must be a number in [0, 10]")
     if not (isinstance(cfl, (int, float)) and 0 < cfl <= cfl_limit(visc)):
         raise SolverOptionError(f"cfl = {cfl!r}: it must be a number in (0, {cfl_limit(visc):.3f}] "
                                 f"(the stability limit with visc = {visc:g})")
@@ -137,7 +137,7 @@ def _check_options(cells, cfl, motion, max_steps, visc, hyper=0.0):
 
 def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = False,
           profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(), frame_times=(),
-          heap: bool = False, heap_bins: int = 400, cfl: float = 0.75, motion: float = 0.003, visc: float = 0.05, hyper: float = 0.01, grid: str = "wave",
+          heap: bool = False, heap_bins: int = 400, cfl: float = 0.75, motion: float = 0.003, visc: float = 0.05, hyper: float = 0.6, grid: str = "wave",
           max_steps: int = 20_000_000) -> RadialResult:
     """Run the radial model on a scene (a Scene, a shipped scene's name or a path).
 
@@ -146,7 +146,9 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
     the breakdown rise are never reached) and at ``profile_times`` [s]. frame_times: keep the
     whole per-ray state at these times (for VTK). heap: compute the ejecta heap h(x).
     cfl: Courant number of the CFL limit (3.10); motion: largest move of the cavity wall in
-    one step as a fraction of H.
+    one step as a fraction of H. visc: numerical viscosity of elastic ringing, held to the
+    Coulomb limit; hyper: grid-scale viscosity where the medium yields (docs/theory.md,
+    "The scheme").
     """
     t_start = _time.perf_counter()
     scene = load_scene(scene)

@@ -133,11 +133,27 @@ def _order(values, ratio=2.0):
 
 @pytest.mark.parametrize("name", ["sand-404", "sand-230"])
 def test_crater_radius_converges(name):
-    cells = [100, 200, 400, 800, 1600, 3200]
-    R = np.array([radial.solve(name, n).crater_radius for n in cells])
+    cells = np.array([100, 200, 400, 800, 1600, 3200])
+    R = np.array([radial.solve(name, int(n)).crater_radius for n in cells])
     assert abs(R[1] / R[-1] - 1.0) < 0.005              # N = 200 within 0.5% of the finest
-    assert np.all(np.abs(np.diff(R)[1:]) < np.abs(np.diff(R)[:-1]))   # differences shrink
+    # at least first order: every error against the finest under the first-order envelope
+    # from the coarsest (below about 1e-4 of R+ the differences are not monotone: the ray
+    # that passes (5.1) last moves by whole cells)
+    err = np.abs(R[:-1] - R[-1])
+    assert np.all(err[1:] <= err[0] * cells[0] / cells[1:-1]), err
     assert np.median(_order(R)) > 1.0                      # observed order
+
+
+def test_schooner_crater_radius_converges_monotonically():
+    # Schooner yields over most of the dome: without the grid-scale viscosity (hyper) the
+    # plastic rays keep grid-scale noise and R+ stops converging above 800 cells
+    # (docs/theory.md); with it R+ rises monotonically, its differences shrinking (slowly:
+    # an observed order of about 0.6, docs/limits.md)
+    cells = [100, 200, 400, 800, 1600, 3200, 6400]
+    R = np.array([radial.solve("schooner", n).crater_radius for n in cells])
+    d = np.diff(R)
+    assert np.all(d > 0) and np.all(d[1:] < d[:-1]), d
+    assert abs(R[1] / R[-1] - 1.0) < 0.005
 
 
 def test_table1_rows_match_the_paper():
