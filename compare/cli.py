@@ -32,7 +32,27 @@ class UsageError(Exception):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):                      # argparse would print usage and exit 2
+        if message.startswith("unrecognized arguments:"):
+            words = message.split(":", 1)[1].split()
+            known = sorted(_option_strings(self))
+            hints = []
+            for w in words:
+                close = difflib.get_close_matches(w.split("=")[0], known, n=1) if w.startswith("-") else []
+                hints.append(f"{w!r}" + (f" (did you mean '{close[0]}'?)" if close else ""))
+            message = (f"unknown option or argument {', '.join(hints)}; the options are {', '.join(known)} "
+                       f"(`{self.prog} COMMAND --help` lists each command's)")
         raise UsageError(f"{self.prog}: {message}")
+
+
+def _option_strings(parser):
+    """Every option string of a parser and of its sub-commands."""
+    out = set()
+    for a in parser._actions:
+        out.update(o for o in a.option_strings if o.startswith("--"))
+        if isinstance(a, argparse._SubParsersAction):
+            for sub in a.choices.values():
+                out |= _option_strings(sub)
+    return out
 
 
 def _cells(text: str) -> int:

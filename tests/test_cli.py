@@ -41,6 +41,13 @@ def test_run_radial_writes_metrics(tmp_path, capsys):
     (["run", "sand-404", "--resolution", "ultra"], ["coarse", "medium", "fine"]),
     (["run", "sand-404", "--bogus"], ["--bogus"]),
     (["frobnicate"], ["frobnicate"]),
+    (["run", "sand-404", "--cels", "100"], ["--cels", "did you mean '--cells'"]),
+    (["run", "sand-404", "--resolution"], ["--resolution", "expected one argument"]),
+    (["run", "sand-404", "--revolve", "400"], ["--revolve", "0 to 360"]),
+    (["run", "sand-404", "--only", "radial", "--cells", "1"], ["--cells", "2 to 1000000"]),
+    (["convergence", "sand-404", "--resolutions", "coarse,ultra"], ["ultra", "coarse, medium, fine"]),
+    (["convergence", "sand-404", "--cells", "25,x"], ["--cells", "integer"]),
+    (["run"], ["scene"]),
 ])
 def test_bad_input_exits_2_without_traceback(args, words):
     code, out, err = run_cli(*args)
@@ -166,3 +173,43 @@ def test_run_without_the_viz_extra_writes_metrics_and_report(tmp_path, monkeypat
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "report.md", "scene.toml"]
     assert "matplotlib is not installed" in (out / "report.md").read_text()
     assert "pip install '.[viz]'" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("old,new,words", [
+    ("depth = 0.078 ", "# no depth ", ["charge.depth", "missing", "> 0"]),
+    ("friction = 0.78 ", "frictoin = 0.78 ", ["medium.frictoin", "did you mean 'medium.friction'"]),
+    ("density = 1520.0 ", 'density = "heavy" ', ["medium.density", "'heavy'", "finite number > 0"]),
+    ("density = 1520.0 ", "density = nan ", ["medium.density", "nan", "finite"]),
+    ("density = 1520.0 ", "density = -inf ", ["medium.density", "-inf", "finite"]),
+    ("cohesion = 0.0 ", "cohesion = -5.0 ", ["medium.cohesion", "-5.0", ">= 0"]),
+    ("depth = 0.078 ", "depth = 0.033 ", ["charge.cavity_radius", "charge.depth", "smaller"]),
+    ("theta_max_deg = 89.5 ", "theta_max_deg = 91.0 ", ["model.theta_max_deg", "91.0", "< 90"]),
+    ("breakdown_rise = 0.5 ", "breakdown_rise = 0.0 ", ["model.breakdown_rise", "0.0", "> 0 and <= 2"]),
+    ("breakdown_rise = 0.5 ", "breakdown_rise = 2.01 ", ["model.breakdown_rise", "2.01", "<= 2"]),
+    ("[medium]", "[medium\n", ["not valid TOML"]),
+], ids=["missing", "unknown", "type", "nan", "inf", "negative", "depth", "theta", "rise0", "rise2", "toml"])
+def test_bad_scene_file_through_the_cli(tmp_path, capsys, old, new, words):
+    """Each bad scene: exit status 2, one message naming the file, the key, the value and what
+    is allowed; no output folder, no temporary file."""
+    import radial.scene
+    base = open(radial.scene.shipped_scene_path("sand-404"), encoding="utf-8").read()
+    assert old in base
+    p = tmp_path / "bad.toml"
+    p.write_text(base.replace(old, new, 1))
+    out = tmp_path / "o"
+    assert main(["run", str(p), "--only", "radial", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(p) in err, err
+    for w in words:
+        assert w.lower() in err.lower(), (w, err)
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_unreadable_scene_through_the_cli(tmp_path):
+    p = tmp_path / "bin.toml"
+    p.write_bytes(b"\xff\xfe\x00\x01")
+    code, out, err = run_cli("run", str(p), "--only", "radial", "--out", str(tmp_path / "o"))
+    assert code == 2 and str(p) in err and "not a text" in err and "Traceback" not in err
+    code, out, err = run_cli("run", str(tmp_path / "missing.toml"), "--only", "radial")
+    assert code == 2 and "missing.toml" in err and "Shipped scenes" in err and "Traceback" not in err
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["bin.toml"]

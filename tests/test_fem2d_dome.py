@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import fem2d
+import radial
 
 
 @pytest.fixture(scope="module")
@@ -99,3 +100,55 @@ def test_vtk_written_only_when_asked(sand, tmp_path):
     assert {"velocity", "pressure", "initial_position"} <= set(m.point_data)
     assert {"sqrtJ2", "plastic_strain", "yielding"} <= set(m.cell_data)
     assert f'timestep="{float(sand.history["time"][-1])!r}"' in pvd.read_text()
+
+
+def test_a_failed_step_is_cut_and_retried(monkeypatch):
+    """A step whose Newton iteration diverges is refused, dt halved and the step retried; the
+    run then goes on to breakdown as if nothing had happened (a short dome: 0.1 H)."""
+    from fem2d.stepper import Simulation, StepFailed
+    real = Simulation.step
+    tried, done = [], []
+
+    def flaky(self, dt, *a, **k):
+        tried.append(dt)
+        if len(tried) in (4, 5):                            # the fourth try fails, and its first retry
+            raise StepFailed(f"t = {self.state.t:.6g} s: Newton diverged (test)")
+        out = real(self, dt, *a, **k)                       # (the first steps may fail on their own)
+        done.append(dt)
+        return out
+
+    monkeypatch.setattr(Simulation, "step", flaky)
+    s = radial.load_scene("sand-404").replace(**{"model.breakdown_rise": 0.1})
+    r = fem2d.solve(s, resolution="coarse", progress=False)
+    assert r.outcome in ("ejection", "fallback") and r.apex_rise == pytest.approx(0.1 * s["charge.depth"])
+    assert tried[4] == pytest.approx(0.5 * tried[3]) and tried[5] == pytest.approx(0.25 * tried[3])
+    assert r.steps == len(done) and tried[5] in done         # what was accepted after the cuts
+    assert np.allclose(r.history["dt"][1:], done)
+    assert all(np.isfinite(r.history[k]).all() for k in ("apex_rise", "cavity_pressure", "volume"))
+    assert not any("failed" in n for n in r.notes)
+
+
+def test_interrupt_returns_the_last_finished_step(monkeypatch):
+    """Ctrl-C inside a step: fem2d.Interrupted (a KeyboardInterrupt) carrying the result up
+    to the last finished step, its history and frames consistent with it."""
+    from fem2d.stepper import Simulation
+    real = Simulation.step
+    n = {"calls": 0}
+
+    def interrupted(self, dt, *a, **k):
+        n["calls"] += 1
+        if n["calls"] == 6:
+            raise KeyboardInterrupt
+        return real(self, dt, *a, **k)
+
+    monkeypatch.setattr(Simulation, "step", interrupted)
+    with pytest.raises(fem2d.Interrupted) as e:
+        fem2d.solve("sand-404", resolution="coarse", progress=False, frame_times=[0.0, 1e-5, 1.0])
+    r = e.value.result
+    assert isinstance(e.value, KeyboardInterrupt)
+    assert r.outcome == "interrupted" and r.steps == 5 and r.crater_radius == 0.0
+    assert all(len(v) == r.steps + 1 for v in r.history.values())
+    assert r.breakdown_time == pytest.approx(r.history["time"][-1])
+    assert [f["time"] for f in r.frames] == [0.0, pytest.approx(1e-5)] or [f["time"] for f in r.frames] == [0.0]
+    assert r.breakdown_fields["time"] == r.history["time"][-1]
+    assert "interrupted at t = " in " ".join(r.notes)
