@@ -70,6 +70,11 @@ PRESETS = {
 }
 FAR = 8.0            # far circle radius / H: moving it to 10 H changes R+ by < 1% (benchmarks/fem2d_domain.py)
 CAVITY_MOTION = 4.0  # the cavity wall may move this many times the surface's motion limit
+# a run whose energy budget is off by more than this fraction of the work done ends "failed":
+# the mesh no longer carries the flow (a medium without strength, c = k = 0, goes
+# Rayleigh-Taylor unstable at the cavity wall, docs/limits.md); runs that hold their shape
+# stay below 0.06 (docs/verification.md)
+ENERGY_LIMIT = 0.25
 
 
 def layers(H, a, Rf, n_up, growth):
@@ -328,6 +333,10 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     t_max = v["model.max_time"] or 40.0 * t_char
     prog = _Progress(sys.stderr.isatty() if progress is None else progress, rise_break)
     notes = []
+    if v["medium.cohesion"] <= 0.0 and v["medium.friction"] <= 0.0:
+        notes.append("the medium has no strength (c = k = 0): the gas pushing it is Rayleigh-Taylor unstable at "
+                     "the cavity wall, the mesh tangles and the result depends on round-off; the reference is "
+                     "not reliable here (docs/limits.md)")
 
     vol0 = sim.state.space.volume()
     hist = {k: [] for k in ("time", "apex_rise", "apex_velocity", "cavity_pressure", "cavity_volume",
@@ -421,6 +430,12 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
             hist["dt"].append(dt_step)
             hist["newton"].append(info["iterations"])
             stn = sim.state
+            off, work = _energy_off(hist)
+            if off > ENERGY_LIMIT * work and steps > 10:
+                outcome = "failed"
+                notes.append(f"the energy budget is off by {100 * off / work:.0f}% of the work done at t = {stn.t:.6g} s "
+                             f"(step {steps}, {remeshes} remeshes): the mesh no longer carries the flow")
+                break
             z_new, w_new = apex(stn)
             # outputs at apex rises and times
             while krise < len(rise_levels) and z_new >= rise_levels[krise] > z_now - 1e-300:
@@ -476,6 +491,16 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     if interrupted:
         raise Interrupted(res)
     return res
+
+
+def _energy_off(hist):
+    """The energy budget at the last step: |gas + ambient work - (kinetic + elastic + gravity +
+    plastic dissipation)| and the largest work done so far."""
+    lhs = hist["gas_work"][-1] + hist["ambient_work"][-1]
+    rhs = hist["kinetic_energy"][-1] - hist["kinetic_energy"][0] + hist["elastic_energy"][-1] \
+        + hist["gravity_energy"][-1] + hist["plastic_dissipation"][-1]
+    work = max(abs(a + b) for a, b in zip(hist["gas_work"], hist["ambient_work"]))
+    return abs(lhs - rhs), max(work, 1e-300)
 
 
 def profile_rises_label(f):

@@ -292,7 +292,15 @@ class Simulation:
     # -- one step ------------------------------------------------------------------------------
     def step(self, dt):
         """Advance by dt (a load step when the setup is static). Raises StepFailed, leaving the
-        state as it was."""
+        state as it was and dropping the kept factorisation (it may hold the tangent of a
+        diverged iterate: a retry with a smaller dt must start from a fresh one)."""
+        try:
+            return self._step(dt)
+        except StepFailed:
+            self.linear.lu = None
+            raise
+
+    def _step(self, dt):
         su = self.setup
         st = self.state
         mat = su.material
