@@ -44,6 +44,7 @@ CASES = {
     "p1/p2 = 10": {"ambient.pressure": P1 / 10},
     "p1/p2 = 1e6": {"ambient.pressure": P1 / 1e6},
 }
+RES = (10, 20, 50, 100, 200, 400, 1000)
 FEM_CASES = ("sand-404 as shipped", "thin dome, H = 1.1 r1", "deep, 3 H", "strong: c = 1e3 p1, mu = 1e10",
              "frictionless, k = c = 0", "k = 1.5", "vacuum, p2 = 0")
 
@@ -98,6 +99,12 @@ def main():
         print(f"\nsteps per second of model time, mu 1e11 against 1e9: {rate[1e11][0] / rate[1e9][0]:.3f} "
               f"(sqrt ratio 10); camouflet stop time 1e10 / 1e11: {rate[1e10][1] / rate[1e11][1]:.3f} "
               f"(sqrt(10) = {math.sqrt(10):.3f}); rise 1e10 / 1e11: {rate[1e10][2] / rate[1e11][2]:.3f} (10)")
+        print("\n## R+ against 5000 cells\n\n| scene | " + " | ".join(f"{n} cells" for n in RES) + " |")
+        print("|---|" + "---|" * len(RES))
+        for name in ("sand-404", "schooner"):
+            ref = radial.solve(name, 5000).crater_radius
+            print(f"| {name} | " + " | ".join(f"{100 * (radial.solve(name, n).crater_radius / ref - 1):+.3f}%"
+                                             for n in RES) + " |")
     if a.fem or a.only_fem:
         print("\n## fem2d at coarse (the radial model at 200 cells in brackets)\n")
         print("| case | outcome | R+ [m] | breakdown or stop [s] | volume drift | remeshes | worst angle [deg] "
