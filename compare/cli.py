@@ -3,6 +3,7 @@
     compare list
     compare run SCENE [--only radial|fem2d] [--resolution coarse|medium|fine] [--cells N] [--out DIR]
     compare convergence SCENE [--cells 25,50,...] [--resolutions coarse,medium,fine] [--out DIR] [--reuse]
+    compare sweep SPEC [--out DIR] [--scheduler ADDRESS] [--workers N]
 
 Bad input (an unknown scene, a bad value, an unknown key or option, an unreadable file) ends
 with exit status 2 and one message naming the file, the key and what is allowed; no traceback.
@@ -18,6 +19,7 @@ import radial
 from radial.scene import SceneError, load_scene, scene_names
 
 from .outputs import OutputError
+from .sweep import SpecError
 
 RESOLUTIONS = ("coarse", "medium", "fine")
 # the default fem2d preset of `compare run`: within about 1% of fine in crater radius and
@@ -112,7 +114,33 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>/convergence/)")
     c.add_argument("--reuse", action="store_true",
                    help="take fem2d runs kept in the output folder (fem2d_<preset>.json) instead of running them")
+    w = sub.add_parser("sweep", help="many variants of a scene from a sweep spec (TOML), on a local process pool "
+                       "or a Dask cluster; results.csv, resumable")
+    w.add_argument("spec", help="a sweep spec: a path, or the name of a shipped study (see docs/studies.md)")
+    w.add_argument("--out", type=Path, default=None, help="output folder (default runs/sweeps/<spec name>/)")
+    w.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on this Dask distributed scheduler (e.g. tcp://host:8786) instead of local processes")
+    w.add_argument("--workers", type=_workers, default=None,
+                   help="local processes (default: the machine's cores; 1 runs in this process)")
     return p
+
+
+def _workers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--workers {text!r}: it must be an integer from 1 to 1024") from None
+    if not 1 <= n <= 1024:
+        raise argparse.ArgumentTypeError(f"--workers {n}: it must be an integer from 1 to 1024")
+    return n
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import run_sweep, spec_path
+    path = spec_path(args.spec)
+    out = args.out if args.out is not None else Path("runs") / "sweeps" / path.stem
+    run_sweep(path, out, workers=args.workers, scheduler=args.scheduler)
+    return 0
 
 
 def _list_of(item, option):
@@ -173,7 +201,8 @@ def main(argv=None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        return {"list": cmd_list, "run": cmd_run, "convergence": cmd_convergence}[args.command](args)
+        return {"list": cmd_list, "run": cmd_run, "convergence": cmd_convergence,
+                "sweep": cmd_sweep}[args.command](args)
     except (UsageError, SceneError, OutputError, radial.SolverOptionError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -513,7 +513,8 @@ class Simulation:
             name, p10, gam = su.gas
             V = W[name]
             dWf = np.concatenate([dWcav[0], dWcav[1]]).ravel()
-            parts += [-th * dWf, (gam * (st.V1_0 / V) ** gam / V) * dWf, [1.0 / p10]]
+            with np.errstate(invalid="ignore"):     # V <= 0 at a diverged iterate: NaN, then StepFailed
+                parts += [-th * dWf, (gam * (st.V1_0 / V) ** gam / V) * dWf, [1.0 / p10]]
         return pat.matrix(parts)
 
     def remeshed(self, mesh):

@@ -1,0 +1,470 @@
+"""`compare sweep SPEC`: many variants of a scene, on a local process pool or a Dask cluster.
+
+A sweep spec is a small TOML file (docs/studies.md has the format; the minimal one is the
+contract's):
+
+    base = "sand-404"              # a scene name or path (relative to the spec's folder)
+    models = ["radial"]            # and/or "fem2d"
+    cells = 200                    # radial resolution
+    resolution = "coarse"          # fem2d preset
+    [vary]                         # dotted scene keys: [low, high] for a range, or a list
+    "medium.friction" = [0.3, 0.9]
+    "charge.depth" = {low = 0.05, high = 0.12, log = true}
+    "model.theta_max_deg" = {values = [85.0, 89.5]}
+    [design]
+    kind = "lhs"                   # "lhs" (Latin hypercube) or "grid"
+    samples = 2000                 # lhs: number of variants; grid: points per range
+    seed = 1
+
+Every variant is checked before anything runs (a bad key or an out-of-range value names the
+spec file, the key and the value). Results go to `results.csv` in the output folder, one row a
+variant (its number, every varied input, the outcome and the numbers of each model), sorted
+by variant, rewritten atomically as chunks finish; a sweep run again on the same folder takes
+the rows already there and computes only the rest (the spec must be the same: `sweep.json`
+keeps its fingerprint). Wall times are kept in `sweep.json`, not in the table, so that the
+table of a sweep is the same however and wherever it ran.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+import sys
+import time as _time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+import radial
+from radial.scene import SCHEMA, SceneError, load_scene
+
+from .outputs import atomic_write_text, write_json
+
+__all__ = ["SweepSpec", "load_spec", "run_sweep", "OUTPUTS", "SpecError"]
+
+MODELS = ("radial", "fem2d")
+# the columns of each model in results.csv (prefixed by the model's name)
+OUTPUTS = ("outcome", "crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity", "apex_rise",
+           "theta_plus_deg")
+FEM_OUTPUTS = OUTPUTS + ("volume_drift", "dofs")
+_KEYS = {k.dotted: k for k in SCHEMA if k.kind == "float"}
+
+
+class SpecError(SceneError):
+    """A sweep spec that cannot be used; the message names the file, the key and what is allowed."""
+
+
+class SweepSpec:
+    """A parsed, checked sweep spec: the base scene, the models, and the variants (a list of
+    {dotted key: value}, numbered from 0)."""
+
+    def __init__(self, path, base, models, cells, resolution, vary, design, raw):
+        self.path, self.base, self.models, self.cells, self.resolution = path, base, models, cells, resolution
+        self.vary, self.design, self.raw = vary, design, raw
+        self.keys = list(vary)
+        self.variants = _design(vary, design)
+        self.fingerprint = hashlib.sha256(json.dumps(
+            {"base": base.to_dict(), "models": models, "cells": cells, "resolution": resolution,
+             "variants": self.variants}, sort_keys=True).encode()).hexdigest()[:16]
+        for i, var in enumerate(self.variants):        # every variant is a valid scene, or say which is not
+            try:
+                base.replace(**var)
+            except SceneError as e:
+                raise SpecError(f"{path}: variant {i} ({_fmt(var)}) is not a valid scene: "
+                                f"{str(e).split(': ', 1)[-1]}") from None
+
+    @property
+    def name(self):
+        return Path(self.path).stem
+
+    def columns(self):
+        cols = ["variant"] + self.keys
+        for m in self.models:
+            cols += [f"{m}_{o}" for o in (FEM_OUTPUTS if m == "fem2d" else OUTPUTS)]
+        return cols
+
+
+def _fmt(var):
+    return ", ".join(f"{k} = {v:g}" for k, v in var.items())
+
+
+def study_names():
+    """The sweep specs shipped with the project (compare/studies/*.toml)."""
+    from importlib import resources
+    return sorted(p.name[:-5] for p in resources.files("compare").joinpath("studies").iterdir()
+                  if p.name.endswith(".toml"))
+
+
+def spec_path(name_or_path) -> Path:
+    """A spec by path, or a shipped study by name."""
+    p = Path(name_or_path)
+    if p.exists() or p.suffix == ".toml":
+        return p
+    from importlib import resources
+    q = resources.files("compare").joinpath("studies", f"{name_or_path}.toml")
+    if q.is_file():
+        return Path(str(q))
+    import difflib
+    names = study_names()
+    close = difflib.get_close_matches(str(name_or_path), names, n=2)
+    raise SpecError(f"{name_or_path}: no such sweep spec and no shipped study of that name"
+                    + (f". Did you mean {', '.join(repr(c) for c in close)}?" if close else "")
+                    + f" Shipped studies: {', '.join(names)}.")
+
+
+def load_spec(path) -> SweepSpec:
+    path = Path(path)
+    where = str(path)
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SpecError(f"{where}: no such sweep spec") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise SpecError(f"{where}: cannot read the sweep spec ({e})") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SpecError(f"{where}: not valid TOML ({e})") from None
+    allowed = {"base", "models", "cells", "resolution", "vary", "design", "title"}
+    for k in raw:
+        if k not in allowed:
+            import difflib
+            close = difflib.get_close_matches(k, sorted(allowed), n=1)
+            raise SpecError(f"{where}: unknown key {k!r}" + (f" (did you mean {close[0]!r}?)" if close else "")
+                            + f"; the keys are {', '.join(sorted(allowed))}")
+    if "base" not in raw or not isinstance(raw["base"], str):
+        raise SpecError(f"{where}: key 'base' must name a scene (a shipped name or a path)")
+    b = raw["base"]
+    cand = (path.parent / b) if not Path(b).is_absolute() else Path(b)
+    try:
+        base = load_scene(str(cand) if cand.suffix == ".toml" and cand.exists() else b)
+    except SceneError as e:
+        raise SpecError(f"{where}: key 'base' = {b!r}: {e}") from None
+    models = raw.get("models", ["radial"])
+    if not isinstance(models, list) or not models or any(m not in MODELS for m in models) or len(set(models)) < len(models):
+        raise SpecError(f"{where}: key 'models' = {models!r}: it must be a list of distinct names from "
+                        f"{', '.join(MODELS)}")
+    cells = raw.get("cells", 200)
+    if isinstance(cells, bool) or not isinstance(cells, int) or not 2 <= cells <= 10**6:
+        raise SpecError(f"{where}: key 'cells' = {cells!r}: it must be an integer from 2 to 1000000")
+    resolution = raw.get("resolution", "coarse")
+    from fem2d.dome import PRESETS
+    if resolution not in PRESETS:
+        raise SpecError(f"{where}: key 'resolution' = {resolution!r}: it must be one of {', '.join(PRESETS)}")
+    vary = {}
+    for key, val in (raw.get("vary") or {}).items():
+        vary[key] = _range(where, key, val)
+    if not vary:
+        raise SpecError(f"{where}: table [vary] is empty: give at least one dotted scene key")
+    design = dict(kind="grid" if all(v["kind"] == "values" for v in vary.values()) else "lhs", samples=None, seed=1)
+    d = raw.get("design") or {}
+    for k in d:
+        if k not in design:
+            raise SpecError(f"{where}: unknown key 'design.{k}'; the keys are design.kind, design.samples, design.seed")
+    design.update(d)
+    if design["kind"] not in ("lhs", "grid", "oat"):
+        raise SpecError(f"{where}: key 'design.kind' = {design['kind']!r}: it must be 'lhs' (Latin hypercube), "
+                        "'grid' (every combination) or 'oat' (one key at a time about the base)")
+    s = design["samples"]
+    if design["kind"] == "lhs" and s is None:
+        raise SpecError(f"{where}: key 'design.samples' is missing: a Latin hypercube needs the number of variants")
+    if s is not None and (isinstance(s, bool) or not isinstance(s, int) or not 1 <= s <= 10**7):
+        raise SpecError(f"{where}: key 'design.samples' = {s!r}: it must be an integer from 1 to 10000000")
+    if design["kind"] == "grid" and any(v["kind"] == "range" for v in vary.values()) and s is None:
+        raise SpecError(f"{where}: key 'design.samples' is missing: a grid over ranges needs the points per range")
+    if isinstance(design["seed"], bool) or not isinstance(design["seed"], int):
+        raise SpecError(f"{where}: key 'design.seed' = {design['seed']!r}: it must be an integer")
+    return SweepSpec(where, base, models, cells, resolution, vary, design, raw)
+
+
+def _range(where, key, val):
+    if key not in _KEYS:
+        import difflib
+        close = difflib.get_close_matches(key, sorted(_KEYS), n=1)
+        raise SpecError(f"{where}: key 'vary.\"{key}\"': {key!r} is not a numeric scene key"
+                        + (f" (did you mean {close[0]!r}?)" if close else "") + "; docs/scene-format.md lists them")
+
+    def num(x):
+        return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    bad = (f"{where}: key 'vary.\"{key}\"' = {val!r}: it must be [low, high] (a range), "
+           "{low = .., high = .., log = true|false}, or {values = [..]} (a list)")
+    if isinstance(val, list):
+        if len(val) == 2 and all(num(x) for x in val) and val[0] < val[1]:
+            return dict(kind="range", low=float(val[0]), high=float(val[1]), log=False)
+        raise SpecError(bad)
+    if isinstance(val, dict):
+        if set(val) == {"values"} and isinstance(val["values"], list) and val["values"] and all(num(x) for x in val["values"]):
+            return dict(kind="values", values=[float(x) for x in val["values"]])
+        if {"low", "high"} <= set(val) <= {"low", "high", "log"} and num(val["low"]) and num(val["high"]) \
+                and val["low"] < val["high"] and isinstance(val.get("log", False), bool):
+            lg = val.get("log", False)
+            if lg and val["low"] <= 0:
+                raise SpecError(f"{where}: key 'vary.\"{key}\"': a log range needs low > 0 (it is {val['low']!r})")
+            return dict(kind="range", low=float(val["low"]), high=float(val["high"]), log=lg)
+    raise SpecError(bad)
+
+
+def _axis(r, u):
+    """Map u in [0, 1] onto a range."""
+    if r["log"]:
+        return float(math.exp(math.log(r["low"]) + u * (math.log(r["high"]) - math.log(r["low"]))))
+    return float(r["low"] + u * (r["high"] - r["low"]))
+
+
+def _design(vary, design):
+    keys = list(vary)
+    if design["kind"] == "oat":                        # one at a time: the base, then each value of each key
+        out = [{}]
+        for k in keys:
+            r = vary[k]
+            vals = r["values"] if r["kind"] == "values" else [r["low"], r["high"]]
+            out += [{k: float(x)} for x in vals]
+        return out
+    if design["kind"] == "grid":
+        axes = []
+        for k in keys:
+            r = vary[k]
+            if r["kind"] == "values":
+                axes.append(r["values"])
+            else:
+                n = design["samples"]
+                axes.append([_axis(r, i / (n - 1)) if n > 1 else _axis(r, 0.5) for i in range(n)])
+        return [dict(zip(keys, combo)) for combo in itertools.product(*axes)]
+    n = design["samples"]
+    rng = np.random.default_rng(design["seed"])
+    out = [dict() for _ in range(n)]
+    for k in keys:
+        r = vary[k]
+        strata = (rng.permutation(n) + rng.random(n)) / n          # one point in each of n strata
+        for i in range(n):
+            if r["kind"] == "values":
+                out[i][k] = r["values"][min(int(strata[i] * len(r["values"])), len(r["values"]) - 1)]
+            else:
+                out[i][k] = _axis(r, float(strata[i]))
+    return out
+
+
+# -- running -----------------------------------------------------------------------------------
+
+def run_chunk(base_dict, path, models, cells, resolution, keys, items):
+    """Run variants [(number, {key: value})] of a base scene; returns rows (dicts) and the wall
+    time of each. A module-level function so that process pools and Dask can ship it."""
+    from radial.scene import _validate
+    base = _validate(base_dict, path)
+    rows = []
+    for i, var in items:
+        s = base.replace(**var)
+        row = {"variant": i, **{k: base[k] for k in keys}, **var}
+        t0 = _time.perf_counter()
+        if "radial" in models:
+            r = radial.solve(s, cells)
+            row.update(_outputs("radial", r, OUTPUTS))
+        if "fem2d" in models:
+            import fem2d
+            try:
+                f = fem2d.solve(s, resolution=resolution, progress=False)
+            except fem2d.Interrupted:
+                raise KeyboardInterrupt from None
+            row.update(_outputs("fem2d", f, FEM_OUTPUTS))
+        row["_wall"] = _time.perf_counter() - t0
+        rows.append(row)
+    return rows
+
+
+def _outputs(model, r, names):
+    out = {}
+    for n in names:
+        if n == "theta_plus_deg":
+            v = math.degrees(r.theta_plus)
+        else:
+            v = getattr(r, n)
+        out[f"{model}_{n}"] = v
+    return out
+
+
+def _cell(v):
+    if isinstance(v, str):
+        return v
+    if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+        return str(int(v))
+    v = float(v)
+    return repr(v) if math.isfinite(v) else ""
+
+
+def table_text(columns, rows) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for r in sorted(rows, key=lambda r: r["variant"]):
+        w.writerow([_cell(r[c]) for c in columns])
+    return buf.getvalue()
+
+
+def read_table(path):
+    """Rows of a results.csv as dicts of strings (variant as int)."""
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        r["variant"] = int(r["variant"])
+    return rows
+
+
+class _Progress:
+    def __init__(self, total, done, stream=sys.stderr, enabled=None):
+        self.total, self.done0, self.done = total, done, done
+        self.t0 = _time.perf_counter()
+        self.stream = stream
+        self.enabled = stream.isatty() if enabled is None else enabled
+        self.last = 0.0
+
+    def update(self, n, force=False):
+        self.done += n
+        now = _time.perf_counter()
+        if not self.enabled or (now - self.last < 0.2 and not force):
+            return
+        self.last = now
+        el = now - self.t0
+        rate = (self.done - self.done0) / el if el > 0 else 0.0
+        left = (self.total - self.done) / rate if rate > 0 else float("inf")
+        frac = self.done / self.total if self.total else 1.0
+        bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
+        eta = f"{left:.0f} s" if math.isfinite(left) else "?"
+        self.stream.write(f"\r[{bar}] {self.done}/{self.total} variants, {rate:.0f}/s, {eta} left ")
+        self.stream.flush()
+
+    def close(self):
+        if self.enabled:
+            self.update(0, force=True)
+            self.stream.write("\n")
+
+
+def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print, progress=None,
+              max_variants=None) -> dict:
+    """Run a sweep (a SweepSpec or a spec path) into the folder out; returns its summary.
+
+    workers: processes of the local pool (default: the machine's cores; 1 runs in this
+    process); scheduler: the address of a Dask distributed scheduler instead of the pool.
+    A results.csv already in `out` from the same spec is taken up and only the missing
+    variants are run. max_variants: stop after this many new variants (for tests)."""
+    if not isinstance(spec, SweepSpec):
+        spec = load_spec(spec)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cols = spec.columns()
+    rows = {}
+    meta_path, table_path = out / "sweep.json", out / "results.csv"
+    walls = {}
+    if table_path.exists():
+        try:
+            meta = json.loads(meta_path.read_text())
+        except (OSError, ValueError):
+            meta = {}
+        if meta.get("fingerprint") != spec.fingerprint:
+            raise SpecError(f"{table_path}: it holds the results of another sweep (spec {meta.get('spec', '?')}); "
+                            "give another --out, or remove the folder")
+        for r in read_table(table_path):
+            rows[r["variant"]] = r
+        walls = {int(k): v for k, v in meta.get("wall_times", {}).items()}
+    todo = [(i, v) for i, v in enumerate(spec.variants) if i not in rows]
+    if max_variants is not None:
+        todo = todo[:max_variants]
+    n_total = len(spec.variants)
+    echo(f"sweep {spec.name}: {n_total} variants of {spec.base.name} ({', '.join(spec.models)}), "
+         f"{len(rows)} already in {table_path}, {len(todo)} to run")
+    t0 = _time.perf_counter()
+    base_dict = spec.base.to_dict()
+    if chunk is None:
+        per = 1 if "fem2d" in spec.models else 64
+        chunk = max(1, min(per, math.ceil(len(todo) / (4 * (workers or os.cpu_count() or 1))) or 1))
+    chunks = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
+    prog = _Progress(n_total, len(rows), enabled=progress)
+    last_write = [_time.perf_counter()]
+
+    def save(force=False):
+        if not force and _time.perf_counter() - last_write[0] < 2.0:
+            return
+        _write(spec, out, cols, rows, walls)
+        last_write[0] = _time.perf_counter()
+
+    def take(result):
+        for r in result:
+            walls[r["variant"]] = r.pop("_wall")
+            rows[r["variant"]] = r
+        prog.update(len(result))
+        save()
+
+    args = (base_dict, spec.path, spec.models, spec.cells, spec.resolution, spec.keys)
+    try:
+        if scheduler:
+            _run_dask(scheduler, args, chunks, take)
+        elif (workers or os.cpu_count() or 1) == 1 or len(chunks) <= 1:
+            for c in chunks:
+                take(run_chunk(*args, c))
+        else:
+            _run_pool(workers or os.cpu_count(), args, chunks, take)
+    except KeyboardInterrupt:
+        prog.close()
+        save(force=True)
+        print(f"{out}: interrupted; {len(rows)} of {n_total} variants kept in results.csv "
+              "(run the same command again to go on)", file=sys.stderr)
+        raise
+    prog.close()
+    save(force=True)
+    wall = _time.perf_counter() - t0
+    ran = len(todo)
+    summary = {"variants": n_total, "ran": ran, "wall_time": wall,
+               "rate": ran / wall if wall > 0 else None, "complete": len(rows) == n_total}
+    echo(f"wrote {table_path}: {len(rows)} of {n_total} variants; {ran} run in {wall:.1f} s"
+         + (f" ({ran / wall:.0f} variants/s)" if wall > 0 and ran else ""))
+    return summary
+
+
+def _write(spec, out, cols, rows, walls):
+    atomic_write_text(out / "results.csv", table_text(cols, rows.values()))
+    write_json(out / "sweep.json", {"spec": spec.path, "fingerprint": spec.fingerprint, "base": spec.base.name,
+                                    "models": spec.models, "cells": spec.cells, "resolution": spec.resolution,
+                                    "variants": len(spec.variants), "done": len(rows),
+                                    "complete": len(rows) == len(spec.variants), "design": spec.design,
+                                    "vary": spec.vary, "code_version": _version(),
+                                    "wall_times": {str(k): v for k, v in sorted(walls.items())}})
+
+
+def _version():
+    from .run import code_version
+    return code_version()
+
+
+def _run_pool(workers, args, chunks, take):
+    import concurrent.futures as cf
+    import multiprocessing as mp
+    ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+        futs = [ex.submit(run_chunk, *args, c) for c in chunks]
+        try:
+            for f in cf.as_completed(futs):
+                take(f.result())
+        except BaseException:
+            for f in futs:
+                f.cancel()
+            raise
+
+
+def _run_dask(address, args, chunks, take):
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise SpecError("compare sweep --scheduler: dask.distributed is not installed "
+                        "(pip install '.[dask]')") from None
+    try:
+        client = Client(address, timeout="10s")
+    except (OSError, TimeoutError) as e:
+        raise SpecError(f"compare sweep --scheduler {address}: cannot reach the Dask scheduler ({e})") from None
+    try:
+        futs = [client.submit(run_chunk, *args, c, pure=False) for c in chunks]
+        for f in as_completed(futs):
+            take(f.result())
+    finally:
+        client.close()
