@@ -57,24 +57,22 @@ def _option_strings(parser):
     return out
 
 
-def _cells(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--cells {text!r}: it must be an integer from 2 to 1000000") from None
-    if not 2 <= n <= 10**6:
-        raise argparse.ArgumentTypeError(f"--cells {n}: it must be an integer from 2 to 1000000")
-    return n
+def _int_in(option, low, high):
+    """An argparse type: an integer from low to high, or a message naming the option."""
+    def f(text):
+        try:
+            n = int(text)
+        except ValueError:
+            n = None
+        if n is None or not low <= n <= high:
+            raise argparse.ArgumentTypeError(f"{option} {text!r}: it must be an integer from {low} to {high}")
+        return n
+    return f
 
 
-def _revolve(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--revolve {text!r}: it must be an integer from 0 to 360") from None
-    if not 0 <= n <= 360:
-        raise argparse.ArgumentTypeError(f"--revolve {n}: it must be an integer from 0 to 360")
-    return n
+_cells = _int_in("--cells", 2, 10**6)
+_revolve = _int_in("--revolve", 0, 360)
+_workers = _int_in("--workers", 1, 1024)
 
 
 def _choice(options):
@@ -123,16 +121,6 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--workers", type=_workers, default=None,
                    help="local processes (default: the machine's cores; 1 runs in this process)")
     return p
-
-
-def _workers(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--workers {text!r}: it must be an integer from 1 to 1024") from None
-    if not 1 <= n <= 1024:
-        raise argparse.ArgumentTypeError(f"--workers {n}: it must be an integer from 1 to 1024")
-    return n
 
 
 def cmd_sweep(args) -> int:
