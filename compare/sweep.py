@@ -128,7 +128,7 @@ def load_spec(path) -> SweepSpec:
         raise SpecError(f"{where}: cannot read the sweep spec ({e})") from None
     except tomllib.TOMLDecodeError as e:
         raise SpecError(f"{where}: not valid TOML ({e})") from None
-    allowed = {"base", "models", "cells", "resolution", "vary", "design", "title"}
+    allowed = {"base", "models", "cells", "resolution", "vary", "design", "title", "variants"}
     for k in raw:
         if k not in allowed:
             import difflib
@@ -157,6 +157,22 @@ def load_spec(path) -> SweepSpec:
     vary = {}
     for key, val in (raw.get("vary") or {}).items():
         vary[key] = _range(where, key, val)
+    if "variants" in raw:                           # an explicit list: [[variants]] tables of dotted keys
+        lst = raw["variants"]
+        if vary or not isinstance(lst, list) or not lst or not all(isinstance(v, dict) for v in lst):
+            raise SpecError(f"{where}: key 'variants' must be a list of [[variants]] tables of dotted scene keys "
+                            "(and then no [vary] table)")
+        keys = []
+        for n, var in enumerate(lst):
+            for key, val in var.items():
+                if key == "label":
+                    continue
+                _range(where, key, {"values": [val]})
+                if key not in keys:
+                    keys.append(key)
+        vary = {k: {"kind": "list"} for k in keys}
+        listed = [{k: float(v) for k, v in var.items() if k != "label"} for var in lst]
+        return SweepSpec(where, base, models, cells, resolution, vary, {"kind": "list", "variants": listed}, raw)
     if not vary:
         raise SpecError(f"{where}: table [vary] is empty: give at least one dotted scene key")
     design = dict(kind="grid" if all(v["kind"] == "values" for v in vary.values()) else "lhs", samples=None, seed=1)
@@ -216,6 +232,8 @@ def _axis(r, u):
 
 def _design(vary, design):
     keys = list(vary)
+    if design["kind"] == "list":
+        return [dict(v) for v in design["variants"]]
     if design["kind"] == "oat":                        # one at a time: the base, then each value of each key
         out = [{}]
         for k in keys:
