@@ -2,7 +2,8 @@
 
     python benchmarks/bench_sweep.py [--samples 4000]
 
-A Latin hypercube of sand-404 over friction, depth, shear modulus and theta0 at 200 cells:
+A Latin hypercube of sand-404 over friction, depth, shear modulus and theta0 (the ranges of
+the sensitivity study, docs/studies.md) at 200 cells:
 first the same variants one after another in this process (the baseline: radial.solve and
 nothing else), then `compare sweep` with its process pool on every core, then with one
 worker (in process); variants per second of each, and the pool's speed-up against the baseline.
@@ -21,10 +22,10 @@ base = "sand-404"
 models = ["radial"]
 cells = 200
 [vary]
-"medium.friction" = [0.3, 1.2]
-"charge.depth" = [0.05, 0.12]
-"medium.shear_modulus" = {{low = 1e5, high = 1e7, log = true}}
-"model.theta_max_deg" = [85.0, 89.9]
+"medium.friction" = [0.5, 1.0]
+"charge.depth" = [0.06, 0.1]
+"medium.shear_modulus" = {{low = 1.55e5, high = 6.2e5, log = true}}
+"model.theta_max_deg" = [89.0, 89.9]
 [design]
 kind = "lhs"
 samples = {n}
