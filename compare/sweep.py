@@ -436,7 +436,8 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
     summary = {"variants": n_total, "ran": ran, "wall_time": wall,
                "rate": ran / wall if wall > 0 else None, "complete": len(rows) == n_total}
     echo(f"wrote {table_path}: {len(rows)} of {n_total} variants; {ran} run in {wall:.1f} s"
-         + (f" ({ran / wall:.0f} variants/s)" if wall > 0 and ran else ""))
+         + ((f" ({ran / wall:.0f} variants/s)" if ran / wall >= 1 else f" ({wall / ran:.0f} s a variant)")
+            if wall > 0 and ran else ""))
     return summary
 
 
