@@ -309,7 +309,10 @@ def _cell(v):
     if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
         return str(int(v))
     v = float(v)
-    return repr(v) if math.isfinite(v) else ""
+    # 12 significant digits: far beyond the models' accuracy, and the same in every process
+    # (a run in a fresh clone once gave a breakdown time differing in the 16th digit between
+    # the pytest process and a Dask worker; the full repr would make the tables differ)
+    return f"{v:.12g}" if math.isfinite(v) else ""
 
 
 def table_text(columns, rows) -> str:
