@@ -111,11 +111,27 @@ def table1():
     print("\nTable 1 (radial, 200 cells)\n")
     print("| row | p1 [Pa] | H [m] | R+/H measured | R+/H paper's model | R+/H this model | against measured |")
     print("|---|---|---|---|---|---|---|")
+    got = []
     for r, meas, calc in zip(rows, (1.85, 1.48), (1.93, 1.54)):
         H = float(r["charge.depth"])
         x = float(r["radial_crater_radius"]) / H
+        got.append((meas, calc, x))
         print(f"| {int(r['variant']) + 1} | {float(r['charge.cavity_pressure']):.6g} | {H:g} | {meas} | {calc} | "
               f"{x:.3f} | {100 * (x / meas - 1):+.1f}% |")
+    plt = plt_()
+    fig, ax = plt.subplots(figsize=(5.5, 3.5))
+    w = 0.25
+    for j, (lab, col) in enumerate((("measured", "#7f7f7f"), ("the paper's model", "#9467bd"),
+                                    ("this radial model", "#1f77b4"))):
+        ax.bar([i + (j - 1) * w for i in range(len(got))], [g[j] for g in got], w, color=col, label=lab)
+    ax.set_xticks(range(len(got)))
+    ax.set_xticklabels(["row 1: p1 = 404 mm Hg", "row 2: p1 = 230 mm Hg"])
+    ax.set_ylabel("R+ / H")
+    ax.legend(fontsize=8)
+    ax.set_title("Table 1 of Guzhov & Korotkov (1975), sand in a vacuum chamber", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(FIG / "study-table1.png", dpi=120)
+    plt.close(fig)
 
 
 def validity_map():

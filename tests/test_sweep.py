@@ -140,3 +140,16 @@ def test_shipped_study_by_name(tmp_path, capsys):
     assert len(rows) == 13 and rows[0]["medium.friction"] == "0.78"
     assert main(["sweep", "sensitivity-sand", "--out", str(tmp_path / "x")]) == 2
     assert "Did you mean" in capsys.readouterr().err
+
+
+def test_progress_bar_shows_done_rate_and_time_left():
+    import io
+    from compare.sweep import _Progress
+    buf = io.StringIO()
+    p = _Progress(100, 20, stream=buf, enabled=True)
+    p.t0 -= 2.0                                              # 2 s have passed
+    p.update(30, force=True)
+    p.close()
+    line = buf.getvalue().strip().split("\r")[-1]
+    assert "50/100 variants" in line and "/s" in line and "s left" in line
+    assert p.done == 50
