@@ -88,6 +88,7 @@ def test_persistent_step_failure_ends_the_run_with_a_message(monkeypatch):
     note = " ".join(r.notes)
     assert f"step {r.steps + 1}" in note and "t = " in note and "failed after 10 cuts" in note
     assert r.crater_radius == 0.0
+    assert r.breakdown_fields["time"] == r.history["time"][-1]     # the last good frame is kept
 
 
 def test_vtk_written_only_when_asked(sand, tmp_path):
