@@ -86,9 +86,13 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.part-", dir=out.parent))
     try:
         metrics = _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve)
+        stale = out.with_name(out.name + ".incomplete")
         if not metrics["complete"] and _holds_complete_run(out):
-            out = out.with_name(out.name + ".incomplete")   # never replace a finished run by an unfinished one
+            out = stale                                    # never replace a finished run by an unfinished one
         _swap(tmp, out)
+        if metrics["complete"] and stale.is_dir():         # a finished run replaces its unfinished sibling
+            shutil.rmtree(stale, ignore_errors=True)
+            echo(f"removed {stale}/ (an interrupted earlier run of this folder)")
     except BaseException as e:
         shutil.rmtree(tmp, ignore_errors=True)
         kept = "its previous contents are unchanged" if out.exists() else "nothing was written"

@@ -67,6 +67,10 @@ class SweepSpec:
         self.path, self.base, self.models, self.cells, self.resolution = path, base, models, cells, resolution
         self.vary, self.design, self.raw = vary, design, raw
         self.keys = list(vary)
+        n = _count(vary, design)
+        if n > MAX_VARIANTS:
+            raise SpecError(f"{path}: the design has {n} variants; at most {MAX_VARIANTS} are allowed in one sweep "
+                            "(check design.samples: for a grid it is the points per range)")
         self.variants = _design(vary, design)
         self.fingerprint = hashlib.sha256(json.dumps(
             {"base": base.to_dict(), "models": models, "cells": cells, "resolution": resolution,
@@ -230,6 +234,23 @@ def _axis(r, u):
     return float(r["low"] + u * (r["high"] - r["low"]))
 
 
+MAX_VARIANTS = 10**6
+
+
+def _count(vary, design):
+    kind = design["kind"]
+    if kind == "list":
+        return len(design["variants"])
+    if kind == "lhs":
+        return design["samples"]
+    if kind == "oat":
+        return 1 + sum(len(r["values"]) if r["kind"] == "values" else 2 for r in vary.values())
+    n = 1
+    for r in vary.values():
+        n *= len(r["values"]) if r["kind"] == "values" else design["samples"]
+    return n
+
+
 def _design(vary, design):
     keys = list(vary)
     if design["kind"] == "list":
@@ -304,6 +325,8 @@ def _outputs(model, r, names):
 
 
 def _cell(v):
+    if v is None:                       # an optional scene key the base leaves unset
+        return ""
     if isinstance(v, str):
         return v
     if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
@@ -373,6 +396,7 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
     if not isinstance(spec, SweepSpec):
         spec = load_spec(spec)
     out = Path(out)
+    client = _dask_client(scheduler) if scheduler else None   # before anything is written
     out.mkdir(parents=True, exist_ok=True)
     cols = spec.columns()
     rows = {}
@@ -420,16 +444,17 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
     args = (base_dict, spec.path, spec.models, spec.cells, spec.resolution, spec.keys)
     try:
         if scheduler:
-            _run_dask(scheduler, args, chunks, take)
+            _run_dask(client, args, chunks, take)
         elif (workers or os.cpu_count() or 1) == 1 or len(chunks) <= 1:
             for c in chunks:
                 take(run_chunk(*args, c))
         else:
             _run_pool(workers or os.cpu_count(), args, chunks, take)
-    except KeyboardInterrupt:
+    except BaseException as e:          # keep every finished row, whatever stopped the sweep
         prog.close()
         save(force=True)
-        print(f"{out}: interrupted; {len(rows)} of {n_total} variants kept in results.csv "
+        why = "interrupted" if isinstance(e, KeyboardInterrupt) else f"stopped by an error ({type(e).__name__})"
+        print(f"{out}: {why}; {len(rows)} of {n_total} variants kept in results.csv "
               "(run the same command again to go on)", file=sys.stderr)
         raise
     prog.close()
@@ -474,16 +499,21 @@ def _run_pool(workers, args, chunks, take):
             raise
 
 
-def _run_dask(address, args, chunks, take):
+def _dask_client(address):
+    """A client of the Dask scheduler at address, or a SpecError saying why not."""
     try:
-        from dask.distributed import Client, as_completed
+        from dask.distributed import Client
     except ImportError:
         raise SpecError("compare sweep --scheduler: dask.distributed is not installed "
                         "(pip install '.[dask]')") from None
     try:
-        client = Client(address, timeout="10s")
-    except (OSError, TimeoutError) as e:
+        return Client(address, timeout="10s")
+    except Exception as e:              # unreachable, refused, a malformed address
         raise SpecError(f"compare sweep --scheduler {address}: cannot reach the Dask scheduler ({e})") from None
+
+
+def _run_dask(client, args, chunks, take):
+    from dask.distributed import as_completed
     try:
         futs = [client.submit(run_chunk, *args, c, pure=False) for c in chunks]
         for f in as_completed(futs):

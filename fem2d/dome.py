@@ -388,8 +388,9 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     worst = fresh                  # the worst element quality met over the run (every step is checked)
     cuts = 0
     prev = None
-    good = None
+    good = (sim, sim.state, prev, steps, remeshes, len(profiles), len(frames), list(times), krise, len(notes))
     interrupted = False
+    work_max = [0.0]
     while outcome is None:
         try:
             # the last finished step: what an interrupt keeps
@@ -430,7 +431,7 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
             hist["dt"].append(dt_step)
             hist["newton"].append(info["iterations"])
             stn = sim.state
-            off, work = _energy_off(hist)
+            off, work = _energy_off(hist, work_max)
             if off > ENERGY_LIMIT * work and steps > 10:
                 outcome = "failed"
                 notes.append(f"the energy budget is off by {100 * off / work:.0f}% of the work done at t = {stn.t:.6g} s "
@@ -493,14 +494,14 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     return res
 
 
-def _energy_off(hist):
+def _energy_off(hist, work_max):
     """The energy budget at the last step: |gas + ambient work - (kinetic + elastic + gravity +
-    plastic dissipation)| and the largest work done so far."""
+    plastic dissipation)| and the largest work done so far (kept in work_max[0])."""
     lhs = hist["gas_work"][-1] + hist["ambient_work"][-1]
     rhs = hist["kinetic_energy"][-1] - hist["kinetic_energy"][0] + hist["elastic_energy"][-1] \
         + hist["gravity_energy"][-1] + hist["plastic_dissipation"][-1]
-    work = max(abs(a + b) for a, b in zip(hist["gas_work"], hist["ambient_work"]))
-    return abs(lhs - rhs), max(work, 1e-300)
+    work_max[0] = max(work_max[0], abs(lhs))
+    return abs(lhs - rhs), max(work_max[0], 1e-300)
 
 
 def profile_rises_label(f):

@@ -123,9 +123,9 @@ def _check_options(cells, cfl, motion, max_steps, visc, hyper=0.0):
     if isinstance(cells, bool) or not isinstance(cells, (int, np.integer)) or not 2 <= cells <= 10**6:
         raise SolverOptionError(f"cells = {cells!r}: it must be an integer from 2 to 1000000")
     if not (isinstance(visc, (int, float)) and 0 <= visc <= 0.5):
-        raise SolverOptionError(f"visc = {visc!r}: it must be a number in [0, 10]")
-    if not (isinstance(hyper, (int, float)) and 0 <= hyper <= 10):
-        raise SolverOptionError(f"hyper = {hyper!r}: it must be a number in [0, 10]")
+        raise SolverOptionError(f"visc = {visc!r}: it must be a number in [0, 0.5]")
+    if not (isinstance(hyper, (int, float)) and 0 <= hyper <= 2):     # stability measured to 2 (table 3b)
+        raise SolverOptionError(f"hyper = {hyper!r}: it must be a number in [0, 2]")
     if not (isinstance(cfl, (int, float)) and 0 < cfl <= cfl_limit(visc)):
         raise SolverOptionError(f"cfl = {cfl!r}: it must be a number in (0, {cfl_limit(visc):.3f}] "
                                 f"(the stability limit with visc = {visc:g})")

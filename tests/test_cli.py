@@ -162,6 +162,8 @@ def test_interrupt_keeps_the_finished_frames(tmp_path):
     assert code == 130 and "done.incomplete" in err
     assert {q.name: q.read_bytes() for q in done.iterdir()} == before
     assert json.loads((tmp_path / "done.incomplete" / "metrics.json").read_text())["complete"] is False
+    assert main(["run", "sand-404", "--only", "radial", "--cells", "50", "--out", str(done)]) == 0
+    assert not (tmp_path / "done.incomplete").exists()           # a finished run replaces it
 
 
 def test_run_without_the_viz_extra_writes_metrics_and_report(tmp_path, monkeypatch, capsys):

@@ -99,6 +99,7 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):
     p = spec_file(tmp_path)
     assert main(["sweep", str(p), "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     assert "cannot reach the Dask scheduler" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
 
 
 def test_interrupted_and_resumed_equals_uninterrupted(tmp_path, monkeypatch, capsys):
@@ -153,3 +154,20 @@ def test_progress_bar_shows_done_rate_and_time_left():
     line = buf.getvalue().strip().split("\r")[-1]
     assert "50/100 variants" in line and "/s" in line and "s left" in line
     assert p.done == 50
+
+
+def test_too_many_variants_and_unset_optional_keys(tmp_path):
+    big = SPEC.replace('kind = "lhs"', 'kind = "grid"').replace("samples = 40", "samples = 2000")
+    with pytest.raises(SpecError, match="at most 1000000"):
+        load_spec(spec_file(tmp_path, big))
+    lst = """base = "sand-404"
+models = ["radial"]
+cells = 40
+[[variants]]
+"medium.friction" = 0.5
+[[variants]]
+"model.max_time" = 1.0
+"""
+    s = run_sweep(spec_file(tmp_path, lst, "l.toml"), tmp_path / "l", workers=1, echo=quiet)
+    rows = read_table(tmp_path / "l" / "results.csv")
+    assert s["complete"] and rows[0]["model.max_time"] == "" and rows[1]["medium.friction"] == "0.78"
