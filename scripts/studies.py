@@ -34,6 +34,14 @@ def plt_():
     return plt
 
 
+def finish(plt, fig, ax, title, name):
+    """Title, layout, save as docs/figures/<name>.png, close."""
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(FIG / f"{name}.png", dpi=120)
+    plt.close(fig)
+
+
 def sensitivity(name, keys_labels):
     rows = rows_of(name)
     base = float(rows[0]["radial_crater_radius"])
@@ -62,10 +70,7 @@ def sensitivity(name, keys_labels):
     ax.set_yticklabels([b[0] for b in bars[::-1]])
     ax.axvline(0, color="k", lw=0.8)
     ax.set_xlabel("change of R+ [%] (blue: low value, red: high value)")
-    ax.set_title(spec.raw.get("title", name), fontsize=9)
-    fig.tight_layout()
-    fig.savefig(FIG / f"study-{name}.png", dpi=120)
-    plt.close(fig)
+    finish(plt, fig, ax, spec.raw.get("title", name), f"study-{name}")
 
 
 def crater_curves():
@@ -100,10 +105,7 @@ def crater_curves():
     ax.set_ylabel("final crater radius / W^(1/3.4) [m / kt^(1/3.4)]")
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=7)
-    ax.set_title("Crater radius against depth of burial", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(FIG / "study-crater-curves.png", dpi=120)
-    plt.close(fig)
+    finish(plt, fig, ax, "Crater radius against depth of burial", "study-crater-curves")
 
 
 def table1():
@@ -128,10 +130,7 @@ def table1():
     ax.set_xticklabels(["row 1: p1 = 404 mm Hg", "row 2: p1 = 230 mm Hg"])
     ax.set_ylabel("R+ / H")
     ax.legend(fontsize=8)
-    ax.set_title("Table 1 of Guzhov & Korotkov (1975), sand in a vacuum chamber", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(FIG / "study-table1.png", dpi=120)
-    plt.close(fig)
+    finish(plt, fig, ax, "Table 1 of Guzhov & Korotkov (1975), sand in a vacuum chamber", "study-table1")
 
 
 def validity_map():
@@ -169,10 +168,7 @@ def validity_map():
     ax.set_xlabel("depth of burial H / r1")
     ax.set_ylabel("friction coefficient k")
     fig.colorbar(im, label="R+ radial / R+ fem2d - 1 [%]")
-    ax.set_title("Validity map around sand-404 (fem2d coarse)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(FIG / "study-validity-map.png", dpi=120)
-    plt.close(fig)
+    finish(plt, fig, ax, "Validity map around sand-404 (fem2d coarse)", "study-validity-map")
 
 
 def main():

@@ -143,8 +143,8 @@ def test_interrupt_keeps_the_finished_frames(tmp_path):
     m = json.loads((out / "metrics.json").read_text())
     assert m["complete"] is False and "fem2d stopped at t = " in m["interrupted"]
     assert m["fem2d"]["outcome"] == "interrupted" and m["fem2d"]["crater_radius"] == 0.0
-    assert m["radial"]["outcome"] == "ejection" and "comparison" not in m or \
-        "crater_radius_rel_diff" not in m.get("comparison", {})
+    assert m["radial"]["outcome"] == "ejection"
+    assert "crater_radius_rel_diff" not in m.get("comparison", {})     # no comparison with an unfinished run
     import xml.etree.ElementTree as ET
     listed = [d.get("file") for d in ET.parse(out / "fem2d.pvd").getroot().iter("DataSet")]
     on_disk = sorted(q.name for q in out.glob("fem2d_*.vtu"))

@@ -150,6 +150,7 @@ def test_interrupt_returns_the_last_finished_step(monkeypatch):
     assert r.outcome == "interrupted" and r.steps == 5 and r.crater_radius == 0.0
     assert all(len(v) == r.steps + 1 for v in r.history.values())
     assert r.breakdown_time == pytest.approx(r.history["time"][-1])
-    assert [f["time"] for f in r.frames] == [0.0, pytest.approx(1e-5)] or [f["time"] for f in r.frames] == [0.0]
+    times = [f["time"] for f in r.frames]                      # only frames up to the last finished step
+    assert times[0] == 0.0 and all(t <= r.breakdown_time for t in times) and 1.0 not in times
     assert r.breakdown_fields["time"] == r.history["time"][-1]
     assert "interrupted at t = " in " ".join(r.notes)
