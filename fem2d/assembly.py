@@ -61,8 +61,12 @@ class Space:
 
     # -- element vectors and matrices -----------------------------------------------------------
     def mass_local(self, rho):
-        """Consistent mass (12, 12, nel) with weight rho r."""
-        return rho * np.einsum("ajeq,akeq,eq->jke", self.V, self.V, self.w, optimize=True)
+        """Consistent mass (12, 12, nel) with weight rho r (kept: a Newton step asks for it at
+        every residual evaluation on the same mesh)."""
+        cache = self.__dict__.setdefault("_mass_local", {})
+        if rho not in cache:
+            cache[rho] = rho * np.einsum("ajeq,akeq,eq->jke", self.V, self.V, self.w, optimize=True)
+        return cache[rho]
 
     def mass_matrix(self, rho):
         Me = self.mass_local(rho)

@@ -341,7 +341,8 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     vol0 = sim.state.space.volume()
     hist = {k: [] for k in ("time", "apex_rise", "apex_velocity", "cavity_pressure", "cavity_volume",
                              "kinetic_energy", "elastic_energy", "gravity_energy", "gas_work", "ambient_work",
-                             "plastic_dissipation", "volume", "dt", "newton", "plastic_fraction")}
+                             "plastic_dissipation", "volume", "dt", "newton", "factorisations", "wall",
+                             "plastic_fraction")}
 
     def record(s):
         st = s.state
@@ -362,6 +363,8 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     record(sim)
     hist["dt"].append(0.0)
     hist["newton"].append(0)
+    hist["factorisations"].append(0)
+    hist["wall"].append(_time.perf_counter() - t_start)
     profiles = []
     rise_levels = sorted(f * H for f in profile_rises)
     times = sorted(set(float(t) for t in profile_times) | set(float(t) for t in frame_times))
@@ -430,6 +433,8 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
             record(sim)
             hist["dt"].append(dt_step)
             hist["newton"].append(info["iterations"])
+            hist["factorisations"].append(info["factorisations"])
+            hist["wall"].append(_time.perf_counter() - t_start)
             stn = sim.state
             off, work = _energy_off(hist, work_max)
             if off > ENERGY_LIMIT * work and steps > 10:

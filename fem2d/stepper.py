@@ -76,10 +76,13 @@ class LinearSolver:
     """A sparse direct solver that keeps its factorisation: pypardiso when installed (and asked
     for, or "auto"), else SuperLU (scipy)."""
 
+    keep_ordering = True     # pardiso: refactorise on the kept ordering while the pattern stays
+
     def __init__(self, kind="auto"):
         self.kind = kind
         self.lu = None
         self._pardiso = None
+        self._pattern = None          # (indptr, indices) of the last full pardiso factorisation
         if kind in ("auto", "pardiso"):
             try:
                 import pypardiso
@@ -93,10 +96,35 @@ class LinearSolver:
     def factor(self, A):
         if self._pardiso is not None:
             A = A.tocsr()
-            self._pardiso.factorize(A)
+            A.sort_indices()
+            ps = self._pardiso
+            if (self.keep_ordering and self._pattern is not None and self._same_pattern(A)
+                    and hasattr(ps, "_call_pardiso")):
+                # the sparsity pattern of the last factorisation (the mesh has not changed):
+                # numerical factorisation on the kept fill-reducing ordering (phase 22), which
+                # skips the ordering that pypardiso's factorize (phase 12) redoes every time
+                # (benchmarks/bench_factor.py)
+                ps._check_A(A)
+                ps.factorized_A = A.copy()
+                ps.set_phase(22)
+                ps._call_pardiso(A, np.zeros((A.shape[0], 1)))
+            else:
+                ps.factorize(A)
+                self._pattern = (A.indptr.copy(), A.indices.copy())
             self.lu = A
         else:
             self.lu = spla.splu(A.tocsc(), permc_spec="COLAMD")
+
+    def drop(self):
+        """Forget the factorisation and the ordering (after a failed step: they may come from a
+        diverged iterate, and pardiso's matching and scaling depend on the values)."""
+        self.lu = None
+        self._pattern = None
+
+    def _same_pattern(self, A):
+        indptr, indices = self._pattern
+        return (A.shape[0] + 1 == indptr.size and np.array_equal(A.indptr, indptr)
+                and np.array_equal(A.indices, indices))
 
     def solve(self, b):
         if self._pardiso is not None:
@@ -297,7 +325,7 @@ class Simulation:
         try:
             return self._step(dt)
         except StepFailed:
-            self.linear.lu = None
+            self.linear.drop()
             raise
 
     def _step(self, dt):
@@ -368,7 +396,7 @@ class Simulation:
         else:
             hist.append(ev["res"])
             if not converged(ev["res"]):
-                lin.lu = None
+                lin.drop()
                 raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: Newton did not converge in "
                                  f"{su.max_iter} iterations (force residual {ev['res'][0]:.2e}, "
                                  f"volume {ev['res'][1]:.2e})")
@@ -423,7 +451,7 @@ class Simulation:
         self.newton_iterations += len(hist) - 1
         self.time_linear += lin_time
         self.time_assembly += _time.perf_counter() - t0 - lin_time
-        return dict(iterations=len(hist) - 1, residuals=hist, min_det=detmin, steps=hist_lam)
+        return dict(iterations=len(hist) - 1, factorisations=nfact, residuals=hist, min_det=detmin, steps=hist_lam)
 
     def _evaluate(self, st, x, dt, tangent=True):
         """Residual (and tangent) of a step from state st at the unknowns x = [du, p, (p1)].

@@ -1,0 +1,90 @@
+"""The sparse factorisation of fem2d's Newton tangent: what a factorisation costs on the
+Schooner meshes, for SciPy's SuperLU, pypardiso's full factorisation (ordering + numerical,
+phase 12) and a numerical refactorisation on the kept ordering (phase 22), which
+fem2d.stepper.LinearSolver uses while the sparsity pattern stays (between remeshes).
+
+The tangent is that of the first step of the dome stage; the refactorised one gets values
+perturbed by 1% (as the tangents of later Newton iterations differ), and its solve is checked
+against a fresh factorisation of the same matrix. Times are the median of `--repeat` calls, in
+one process, one after the other. With --steps N, also the first N steps of the dome stage
+with the ordering kept and redone every time (LinearSolver.keep_ordering), one after the other.
+
+    python benchmarks/bench_factor.py [--resolution fine] [--repeat 5] [--steps 80]
+"""
+import argparse
+import time
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+import fem2d
+from fem2d import dome
+from fem2d.stepper import LinearSolver, Simulation
+from radial import load_scene
+
+
+def tangent(scene, resolution):
+    scene = load_scene(scene)
+    setup, _ = dome.scene_setup(scene)
+    rm, spec, _ = dome.scene_mesh(scene, resolution)
+    sim = Simulation(rm.quadratic(), setup, velocity=dome.initial_velocity(scene, spec.Rf))
+    st = sim.state
+    x = np.concatenate([np.zeros(st.pattern.Nu), st.p, [st.p1]])
+    ev = sim._evaluate(st, x, 1e-4, tangent=True)
+    return ev["K"].tocsr(), -ev["R"][st.pattern.free]
+
+
+def median_time(fn, repeat):
+    ts = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t)
+    return float(np.median(ts))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", default="schooner")
+    ap.add_argument("--resolution", default="fine")
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--steps", type=int, default=0)
+    a = ap.parse_args(argv)
+    K, b = tangent(a.scene, a.resolution)
+    rng = np.random.default_rng(1)
+    K2 = K.copy()
+    K2.data *= 1.0 + 0.01 * rng.standard_normal(K2.nnz)
+    print(f"{a.scene} {a.resolution}: {K.shape[0]} unknowns, {K.nnz} non-zeros")
+    t_slu = median_time(lambda: spla.splu(K.tocsc(), permc_spec="COLAMD"), a.repeat)
+    print(f"SuperLU (COLAMD) factorisation:       {t_slu:8.3f} s")
+    lin = LinearSolver("pardiso")
+    t12 = median_time(lambda: (setattr(lin, "_pattern", None), lin.factor(K)), a.repeat)
+    lin.factor(K)
+    t22 = median_time(lambda: lin.factor(K2), a.repeat)
+    x22 = lin.solve(b)
+    fresh = LinearSolver("pardiso")
+    fresh.factor(K2)
+    x12 = fresh.solve(b)
+    t_solve = median_time(lambda: lin.solve(b), a.repeat)
+    rel = np.linalg.norm(x22 - x12) / np.linalg.norm(x12)
+    res = np.linalg.norm(K2 @ x22 - b) / np.linalg.norm(b)
+    print(f"pypardiso ordering + factorisation:   {t12:8.3f} s  ({t_slu / t12:.2f} x SuperLU)")
+    print(f"pypardiso refactorisation (ordering kept): {t22:8.3f} s  ({t12 / t22:.2f} x faster than a full one)")
+    print(f"pypardiso solve:                      {t_solve:8.3f} s")
+    print(f"refactorised solve against a fresh factorisation: {rel:.1e} relative; residual {res:.1e}")
+    if a.steps:
+        walls = {}
+        for keep in (False, True):
+            LinearSolver.keep_ordering = keep
+            r = fem2d.solve(a.scene, a.resolution, progress=False, max_steps=a.steps)
+            walls[keep] = r.wall_time
+            h = r.history
+            print(f"{a.steps} steps, ordering {'kept' if keep else 'redone'}: {r.wall_time:.1f} s, "
+                  f"{sum(h['newton'])} iterations, {sum(h['factorisations'])} factorisations, "
+                  f"apex rise {r.apex_rise:.6g} m at t = {h['time'][-1]:.6g} s")
+        LinearSolver.keep_ordering = True
+        print(f"kept / redone: {walls[True] / walls[False]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
