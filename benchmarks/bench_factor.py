@@ -58,7 +58,7 @@ def main(argv=None):
     t_slu = median_time(lambda: spla.splu(K.tocsc(), permc_spec="COLAMD"), a.repeat)
     print(f"SuperLU (COLAMD) factorisation:       {t_slu:8.3f} s")
     lin = LinearSolver("pardiso")
-    t12 = median_time(lambda: (setattr(lin, "_pattern", None), lin.factor(K)), a.repeat)
+    t12 = median_time(lambda: (lin.drop(), lin.factor(K)), a.repeat)   # ordering redone each time
     lin.factor(K)
     t22 = median_time(lambda: lin.factor(K2), a.repeat)
     x22 = lin.solve(b)

@@ -51,6 +51,7 @@ def test_pardiso_refactorisation_on_the_kept_ordering():
     pytest.importorskip("pypardiso")
     import numpy as np
     import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
 
     from fem2d.stepper import LinearSolver
     rng = np.random.default_rng(3)
@@ -73,7 +74,7 @@ def test_pardiso_refactorisation_on_the_kept_ordering():
     fresh.factor(A2)
     assert np.allclose(x, fresh.solve(b), rtol=1e-10, atol=1e-12)
     assert np.linalg.norm(A2 @ x - b) < 1e-10 * np.linalg.norm(b)
-    assert not np.allclose(x, spla_solve(A, b))              # the new values were used
+    assert not np.allclose(x, spla.spsolve(A.tocsc(), b))    # the new values were used
     lin.factor(A2 + sp.eye(n, k=n // 2, format="csr"))         # a new pattern: ordered afresh
     assert calls == [1]
     lin.drop()
@@ -81,7 +82,3 @@ def test_pardiso_refactorisation_on_the_kept_ordering():
     lin.factor(A2)
     assert calls == [1, 1]
 
-
-def spla_solve(A, b):
-    import scipy.sparse.linalg as spla
-    return spla.spsolve(A.tocsc(), b)
