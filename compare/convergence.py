@@ -10,7 +10,8 @@ error.
 Each FEM run is kept as fem2d_<preset>.json in the output folder as it finishes, so a long
 study that is cut off keeps what it computed; `--reuse` takes those files instead of running
 the presets again (the scene must be the same: the file holds the resolved scene and is refused
-otherwise).
+otherwise). Beside it, fem2d_<preset>_steps.csv has a row for each step (time, step size, Newton
+iterations, factorisations, wall time), to read where a long run spent its time.
 """
 from __future__ import annotations
 
@@ -76,9 +77,22 @@ def fem_entry(scene, preset, folder: Path, reuse=False, echo=print):
     e.update(volume_drift=float(res.volume_drift), energy_error=float(res.energy_error),
              steps=int(res.steps), remeshes=int(res.remeshes))
     write_json(path, {"resolved_scene": scene.to_dict(), "entry": e})
+    write_steps(folder / f"fem2d_{preset}_steps.csv", res.history)
     echo(f"fem2d {preset}: R+ {res.crater_radius:.5g} m, breakdown {res.breakdown_time:.5g} s, "
          f"{res.dofs} DOFs, {res.wall_time:.0f} s")
     return e
+
+
+STEP_COLUMNS = ("time", "dt", "newton", "factorisations", "wall", "apex_rise", "plastic_fraction")
+
+
+def write_steps(path, history):
+    """One row a step of a FEM run (its time, step size, Newton iterations, factorisations, wall
+    time since the start, apex rise, yielding fraction), so that a long run's cost can be read
+    afterwards; row 0 is the initial state."""
+    cols = [c for c in STEP_COLUMNS if c in history]
+    rows = zip(*(history[c] for c in cols))
+    atomic_write_text(path, ",".join(cols) + "\n" + "".join(",".join(f"{v:.9g}" for v in r) + "\n" for r in rows))
 
 
 def profile_error(a, b, H):
@@ -197,5 +211,5 @@ def run_convergence(scene, out: Path, cells=RADIAL_CELLS, presets=PRESETS, reuse
     atomic_write_text(out / "convergence.md", text + "\n![speed against error](convergence.png)\n")
     echo(text)
     echo(f"wrote {out}/: convergence.md, convergence.json, convergence.png"
-         + (f", fem2d_<preset>.json" if presets else ""))
+         + (f", fem2d_<preset>.json, fem2d_<preset>_steps.csv" if presets else ""))
     return entries

@@ -60,6 +60,20 @@ class Space:
         return np.einsum("keq,ke->eq", self.psi, p[self.pdofs])
 
     # -- element vectors and matrices -----------------------------------------------------------
+    def stiffness_local(self, A):
+        """int B^T A B r dA of each element for a field A of (5, 5) matrices given element-major,
+        (nel, nq, 5, 5): (12, 12, nel). Batched matmuls on element-major copies of the basis: the
+        same sum as einsum("ajeq,abeq,bkeq,eq->jke"), whose contraction path reshapes large
+        temporaries and costs about three times as much (benchmarks/bench_tangent.py)."""
+        Bt = self.__dict__.get("_Bt")
+        if Bt is None:
+            Bt = self._Bt = np.ascontiguousarray(self.B.transpose(2, 3, 0, 1))     # (nel, nq, 5, 12)
+        nel, nq = self.w.shape
+        AB = A @ Bt
+        AB *= self.w[:, :, None, None]
+        K = np.swapaxes(Bt.reshape(nel, nq * 5, -1), 1, 2) @ AB.reshape(nel, nq * 5, -1)
+        return K.transpose(1, 2, 0)
+
     def mass_local(self, rho):
         """Consistent mass (12, 12, nel) with weight rho r (kept: a Newton step asks for it at
         every residual evaluation on the same mesh)."""

@@ -46,8 +46,9 @@ def jacobian(g):
     return J, dJ
 
 
-def strain_increment(g):
-    """Hughes-Winget strain increment de (Mandel 4, ...), spin w (rz), and E = d(de)/dg (4, 5, ...)."""
+def strain_increment(g, derivative=True):
+    """Hughes-Winget strain increment de (Mandel 4, ...), spin w (rz), and E = d(de)/dg (4, 5, ...)
+    (None when not asked for)."""
     Grr, Grz, Gzr, Gzz, Gtt = g
     a, b, c, d = 1.0 + 0.5 * Grr, 0.5 * Grz, 0.5 * Gzr, 1.0 + 0.5 * Gzz       # F_half (rz block)
     det = a * d - b * c
@@ -61,6 +62,8 @@ def strain_increment(g):
     Ltt = Gtt / ftt
     de = np.array([Lrr, Lzz, Ltt, (Lrz + Lzr) / S2])
     w = 0.5 * (Lrz - Lzr)
+    if not derivative:
+        return de, w, None
     # d(de) = sym(F_half^-1 dG F_half^-1) (G and F_half commute); g order (rr, rz, zr, zz, tt)
     z = np.zeros_like(Grr)
     dLrr = np.array([ia * ia, ia * ic, ib * ia, ib * ic, z])
@@ -86,10 +89,11 @@ def rotate(s, w):
     return np.array([rr, zz, stt, S2 * rz])
 
 
-def return_map(s_old, g, p, mu, c, k):
+def return_map(s_old, g, p, mu, c, k, tangent=True):
     """One step of the material: returns s, sigma, plastic flag, D_alg (4,4,...), ds/dp (4,...),
-    E = d(de)/dg (4,5,...), the plastic strain increment (equivalent shear) and tau_y."""
-    de, w, E = strain_increment(g)
+    E = d(de)/dg (4,5,...), the plastic strain increment (equivalent shear) and tau_y. Without
+    `tangent`, D, ds/dp and E are left out (a residual alone does not need them)."""
+    de, w, E = strain_increment(g, derivative=tangent)
     s_rot = rotate(s_old, w)
     s_tr = s_rot + 2.0 * mu * np.einsum("ij,j...->i...", P_DEV, de)
     ntr = np.sqrt(np.einsum("i...,i...->...", s_tr, s_tr))
@@ -101,43 +105,46 @@ def return_map(s_old, g, p, mu, c, k):
     beta = np.where(plastic, tau_y / np.where(tau_tr > 0, tau_tr, 1.0), 1.0)
     s = beta * s_tr
     shape = p.shape
+    dgamma = np.where(plastic, (tau_tr - tau_y) / mu, 0.0)     # plastic shear strain increment
+    sigma = s - p * M_VEC.reshape(4, *([1] * len(shape)))
+    out = dict(s=s, sigma=sigma, plastic=plastic, dgamma=dgamma, tau_y=tau_y, s_trial=s_tr, s_rot=s_rot)
+    if not tangent:
+        return out
     D = 2.0 * mu * (beta[None, None] * P_DEV.reshape(4, 4, *([1] * len(shape)))
                     - (plastic * beta)[None, None] * np.einsum("i...,j...->ij...", n, n))
     dsdp = np.where(plastic & (c + k * p > 0), S2 * k, 0.0) * n
-    dgamma = np.where(plastic, (tau_tr - tau_y) / mu, 0.0)     # plastic shear strain increment
-    sigma = s - p * M_VEC.reshape(4, *([1] * len(shape)))
-    return dict(s=s, sigma=sigma, plastic=plastic, D=D, dsdp=dsdp, E=E, dgamma=dgamma, tau_y=tau_y,
-                s_trial=s_tr, s_rot=s_rot)
+    out.update(D=D, dsdp=dsdp, E=E)
+    return out
 
 
-def piola(sigma, g):
-    """P = J sigma F^-T as a g-vector (5, ...), and dP/dsigma (5, 4, ...), dP/dg (5, 5, ...) at fixed sigma."""
+def piola(sigma, g, derivatives=True):
+    """P = J sigma F^-T as a g-vector (5, ...), and dP/dsigma (5, 4, ...), dP/dg (5, 5, ...) at fixed
+    sigma (None, None without `derivatives`)."""
     Frr, Frz, Fzr, Fzz, Ftt = split_g(g)
     srr, szz, stt, srz = sigma[0], sigma[1], sigma[2], sigma[3] / S2
     det2 = Frr * Fzz - Frz * Fzr
+    shape = Frr.shape
     # P2 = Ftt sigma2 cof(F2), cof = [[Fzz, -Fzr], [-Frz, Frr]];  P_tt = det2 sigma_tt
-    P = np.array([
-        Ftt * (srr * Fzz - srz * Frz),
-        Ftt * (-srr * Fzr + srz * Frr),
-        Ftt * (srz * Fzz - szz * Frz),
-        Ftt * (-srz * Fzr + szz * Frr),
-        det2 * stt,
-    ])
-    z = np.zeros_like(Frr)
-    # d/d sigma (Mandel: rr, zz, tt, sqrt2 rz)
-    dPds = np.array([
-        [Ftt * Fzz, z, z, -Ftt * Frz / S2],
-        [-Ftt * Fzr, z, z, Ftt * Frr / S2],
-        [z, -Ftt * Frz, z, Ftt * Fzz / S2],
-        [z, Ftt * Frr, z, -Ftt * Fzr / S2],
-        [z, z, det2, z],
-    ])
+    P = np.empty((5,) + shape)
+    P[0] = Ftt * (srr * Fzz - srz * Frz)
+    P[1] = Ftt * (-srr * Fzr + srz * Frr)
+    P[2] = Ftt * (srz * Fzz - szz * Frz)
+    P[3] = Ftt * (-srz * Fzr + szz * Frr)
+    P[4] = det2 * stt
+    if not derivatives:
+        return P, None, None
+    # d/d sigma (Mandel: rr, zz, tt, sqrt2 rz); the entries not set are zero
+    dPds = np.zeros((5, 4) + shape)
+    dPds[0, 0], dPds[0, 3] = Ftt * Fzz, -Ftt * Frz / S2
+    dPds[1, 0], dPds[1, 3] = -Ftt * Fzr, Ftt * Frr / S2
+    dPds[2, 1], dPds[2, 3] = -Ftt * Frz, Ftt * Fzz / S2
+    dPds[3, 1], dPds[3, 3] = Ftt * Frr, -Ftt * Fzr / S2
+    dPds[4, 2] = det2
     # d/dg at fixed sigma, g = (Grr, Grz, Gzr, Gzz, Gtt)
-    dPdg = np.array([
-        [z, -Ftt * srz, z, Ftt * srr, srr * Fzz - srz * Frz],
-        [Ftt * srz, z, -Ftt * srr, z, -srr * Fzr + srz * Frr],
-        [z, -Ftt * szz, z, Ftt * srz, srz * Fzz - szz * Frz],
-        [Ftt * szz, z, -Ftt * srz, z, -srz * Fzr + szz * Frr],
-        [Fzz * stt, -Fzr * stt, -Frz * stt, Frr * stt, z],
-    ])
+    dPdg = np.zeros((5, 5) + shape)
+    dPdg[0, 1], dPdg[0, 3], dPdg[0, 4] = -Ftt * srz, Ftt * srr, srr * Fzz - srz * Frz
+    dPdg[1, 0], dPdg[1, 2], dPdg[1, 4] = Ftt * srz, -Ftt * srr, -srr * Fzr + srz * Frr
+    dPdg[2, 1], dPdg[2, 3], dPdg[2, 4] = -Ftt * szz, Ftt * srz, srz * Fzz - szz * Frz
+    dPdg[3, 0], dPdg[3, 2], dPdg[3, 4] = Ftt * szz, -Ftt * srz, -srz * Fzr + szz * Frr
+    dPdg[4, 0], dPdg[4, 1], dPdg[4, 2], dPdg[4, 3] = Fzz * stt, -Fzr * stt, -Frz * stt, Frr * stt
     return P, dPds, dPdg

@@ -476,9 +476,11 @@ class Simulation:
         p1 = x[-1] if su.gas else 0.0
         g = sp_.g_of(du)
         pq = sp_.p_of(p)
-        m = return_map(st.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction)
-        Ps, dPds, dPdg_s = piola(m["s"], g)
-        Pp, _, dPdg_p = piola(-pq * M_VEC[:, None, None], g)
+        # a residual alone leaves out the derivatives, which cost more than it: Newton evaluates
+        # about twice as many residuals as tangents (the tangent asks for them when it is built)
+        m = return_map(st.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction, tangent=tangent)
+        Ps = piola(m["s"], g, derivatives=False)[0]
+        Pp = piola(-pq * M_VEC[:, None, None], g, derivatives=False)[0]
         J, dJ = jacobian(g)
         ed = sp_.edofs
         Re_s = np.einsum("ajeq,aeq,eq->je", sp_.B, Ps, w, optimize=True)
@@ -511,12 +513,17 @@ class Simulation:
         res = (np.linalg.norm(R_u[fu]) / fref, abs(R_p.sum()) / sp_.volume(),
                np.abs(R_p).sum() / sp_.volume(), abs(R[-1]) if su.gas else 0.0)
         ev = dict(m=m, J=J, W=W, R=R, res=res, r_new=r_new)
+
+        def build():
+            mt = m if tangent else return_map(st.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction)
+            _, dPds, dPdg_s = piola(m["s"], g)
+            dPdg_p = piola(-pq * M_VEC[:, None, None], g)[2]
+            return self._tangent(st, dt, th, mt, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1,
+                                 Me if su.dynamic else None)
         if not tangent:
-            ev["tangent"] = lambda: self._tangent(st, dt, th, m, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1,
-                                                  Me if su.dynamic else None)
+            ev["tangent"] = build
             return ev
-        ev["K"] = self._tangent(st, dt, th, m, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1,
-                                Me if su.dynamic else None)
+        ev["K"] = build()
         return ev
 
     def _tangent(self, st, dt, th, m, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1, Me):
@@ -527,10 +534,11 @@ class Simulation:
         hess = self._loads(st, du, st.t + dt, p1, hessians=True)[1]
         if su.dynamic:
             cm = 1.0 / (th * dt * dt)
-        # deviatoric part (weight theta) and pressure part (weight 1) of the tangent
-        A_s = np.einsum("abeq,bceq,cdeq->adeq", dPds, m["D"], m["E"], optimize=True) + dPdg_s
-        A = th * A_s + dPdg_p
-        Kuu = np.einsum("ajeq,abeq,bkeq,eq->jke", sp_.B, A, sp_.B, w, optimize=True)
+        # deviatoric part (weight theta) and pressure part (weight 1) of the tangent, as matrices
+        # at the points (element-major views: (nel, nq, 5, 5))
+        em = lambda a: np.moveaxis(a, (0, 1), (2, 3))
+        A = th * (em(dPds) @ em(m["D"]) @ em(m["E"]) + em(dPdg_s)) + em(dPdg_p)
+        Kuu = sp_.stiffness_local(A)
         if su.dynamic:
             Kuu = Kuu + cm * Me
         dPdp = np.einsum("abeq,beq->aeq", dPds, th * m["dsdp"] - M_VEC[:, None, None])

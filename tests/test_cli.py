@@ -77,6 +77,17 @@ def test_convergence_radial_only(tmp_path, capsys):
     assert "| radial | 25 cells |" in (out / "convergence.md").read_text()
 
 
+def test_fem_steps_csv_has_a_row_a_step(tmp_path):
+    from compare.convergence import write_steps
+    hist = {"time": [0.0, 0.1, 0.25], "dt": [0.0, 0.1, 0.15], "newton": [0, 4, 7], "factorisations": [0, 1, 3],
+            "wall": [0.5, 1.5, 3.25], "apex_rise": [0.0, 1e-3, 3e-3], "cavity_pressure": [1.0, 0.9, 0.8]}
+    write_steps(tmp_path / "s.csv", hist)
+    lines = (tmp_path / "s.csv").read_text().splitlines()
+    assert lines[0] == "time,dt,newton,factorisations,wall,apex_rise"
+    rows = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+    assert rows.shape == (3, 6) and np.array_equal(rows[:, 2], [0, 4, 7]) and rows[2, 4] == 3.25
+
+
 def test_convergence_refuses_a_kept_run_of_another_scene(tmp_path):
     from compare.outputs import write_json
     out = tmp_path / "cv"
