@@ -1,0 +1,83 @@
+"""What a Newton iteration of fem2d costs outside the linear solver: a residual, a residual with
+its tangent, and the element stiffness int B^T A B r dA, on the first state of the Schooner
+dome stage (a displacement increment of 1 mm of noise, so that the material and the geometry
+terms are all exercised).
+
+Baselines measured in the same run: the element stiffness as the single einsum
+"ajeq,abeq,bkeq,eq->jke" (which fem2d used before 82cdf86) against `Space.stiffness_local`
+(batched matmuls on element-major copies), with the largest difference of the two; and a
+residual built together with its tangent (what every Newton evaluation did before) against a
+residual alone (`tangent=False`, which now leaves out the derivatives). Times are the median of
+`--repeat` calls in one process.
+
+    python benchmarks/bench_tangent.py [--resolution fine] [--repeat 7]
+"""
+import argparse
+import time
+
+import numpy as np
+
+from fem2d import dome
+from fem2d.material import piola, return_map
+from fem2d.stepper import Simulation
+from radial import load_scene
+
+
+def median_time(fn, repeat):
+    ts = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t)
+    return float(np.median(ts)), out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", default="schooner")
+    ap.add_argument("--resolution", default="fine")
+    ap.add_argument("--repeat", type=int, default=7)
+    a = ap.parse_args(argv)
+    scene = load_scene(a.scene)
+    setup, _ = dome.scene_setup(scene)
+    rm, spec, _ = dome.scene_mesh(scene, a.resolution)
+    sim = Simulation(rm.quadratic(), setup, velocity=dome.initial_velocity(scene, spec.Rf))
+    st = sim.state
+    pat = st.pattern
+    du = 1e-3 * np.random.default_rng(0).standard_normal(pat.Nu)
+    du[~pat.free[:pat.Nu]] = 0.0
+    x = np.concatenate([du, st.p, [st.p1]])
+    dt = 1e-4
+    sp_ = st.space
+    print(f"{a.scene} {a.resolution}: {sp_.w.shape[0]} elements x {sp_.w.shape[1]} points, {pat.n_red} unknowns")
+
+    # the element stiffness: one einsum against batched matmuls, on the same A
+    g = sp_.g_of(du)
+    pq = sp_.p_of(st.p)
+    mat = setup.material
+    m = return_map(st.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction)
+    _, dPds, dPdg = piola(m["s"], g)
+    A = np.einsum("abeq,bceq,cdeq->adeq", dPds, m["D"], m["E"], optimize=True) + dPdg
+    t_ein, K_ein = median_time(lambda: np.einsum("ajeq,abeq,bkeq,eq->jke", sp_.B, A, sp_.B, sp_.w,
+                                                 optimize=True), a.repeat)
+    At = np.ascontiguousarray(np.moveaxis(A, (0, 1), (2, 3)))
+    t_mm, K_mm = median_time(lambda: sp_.stiffness_local(At), a.repeat)
+    diff = float(np.abs(K_mm - K_ein).max() / np.abs(K_ein).max())
+    print(f"element stiffness, einsum:              {t_ein:7.3f} s")
+    print(f"element stiffness, batched matmul:      {t_mm:7.3f} s  ({t_ein / t_mm:.2f} x faster; "
+          f"largest difference {diff:.1e} of the largest entry)")
+
+    # a residual with its tangent (before) and alone (now), and the tangent built from it
+    t_full, ev_full = median_time(lambda: sim._evaluate(st, x, dt, tangent=True), a.repeat)
+    t_res, ev = median_time(lambda: sim._evaluate(st, x, dt, tangent=False), a.repeat)
+    t_tan, K = median_time(ev["tangent"], a.repeat)
+    same_R = float(np.abs(ev["R"] - ev_full["R"]).max())
+    same_K = float(abs(K - ev_full["K"]).max())
+    print(f"residual with its tangent:              {t_full:7.3f} s")
+    print(f"residual alone:                         {t_res:7.3f} s  ({t_full / t_res:.2f} x faster)")
+    print(f"tangent asked for afterwards:           {t_tan:7.3f} s")
+    print(f"residual alone against with tangent: largest difference {same_R:.1e}; tangents {same_K:.1e}")
+
+
+if __name__ == "__main__":
+    main()

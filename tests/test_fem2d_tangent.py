@@ -1,0 +1,53 @@
+"""The assembled Newton tangent of fem2d against a central difference of its residual, on the
+Schooner coarse mesh at the start of the dome stage, with a displacement increment large enough
+that a quarter of the points yield (so that the plastic branch of the return map counts)."""
+import numpy as np
+import pytest
+
+from fem2d import dome
+from fem2d.stepper import Simulation
+from radial import load_scene
+
+
+@pytest.fixture(scope="module")
+def sim():
+    scene = load_scene("schooner")
+    setup, _ = dome.scene_setup(scene)
+    rm, spec, _ = dome.scene_mesh(scene, "coarse")
+    return Simulation(rm.quadratic(), setup, velocity=dome.initial_velocity(scene, spec.Rf))
+
+
+def _unknowns(sim, amp, rng):
+    st = sim.state
+    pat = st.pattern
+    du = amp * rng.standard_normal(pat.Nu)
+    du[~pat.free[:pat.Nu]] = 0.0
+    return np.concatenate([du, st.p, [st.p1]])
+
+
+def test_tangent_is_the_derivative_of_the_residual(sim):
+    rng = np.random.default_rng(2)
+    st, pat, dt = sim.state, sim.state.pattern, 1e-3
+    x = _unknowns(sim, 1e-3, rng)
+    ev = sim._evaluate(st, x, dt, tangent=False)
+    assert ev["m"]["plastic"].mean() > 0.1
+    K = ev["tangent"]()                 # built after the residual, as modified Newton asks for it
+    assert abs(K - sim._evaluate(st, x, dt, tangent=True)["K"]).max() == 0.0
+    v = np.zeros_like(x)
+    v[pat.free] = rng.standard_normal(pat.n_red)
+    v[:pat.Nu] *= 1e-3
+    v[pat.Nu:] *= 1e-3 * np.abs(x[pat.Nu:]).max()
+    eps = 1e-6
+    fd = ((sim._evaluate(st, x + eps * v, dt, tangent=False)["R"]
+           - sim._evaluate(st, x - eps * v, dt, tangent=False)["R"]) / (2 * eps))[pat.free]
+    assert np.linalg.norm(K @ v[pat.free] - fd) < 1e-8 * np.linalg.norm(fd)
+
+
+def test_element_stiffness_is_the_einsum_sum(sim):
+    sp_ = sim.state.space
+    nel, nq = sp_.w.shape
+    A = np.random.default_rng(3).standard_normal((5, 5, nel, nq))
+    ref = np.einsum("ajeq,abeq,bkeq,eq->jke", sp_.B, A, sp_.B, sp_.w)
+    K = sp_.stiffness_local(np.ascontiguousarray(np.moveaxis(A, (0, 1), (2, 3))))
+    assert K.shape == (12, 12, nel)
+    assert np.abs(K - ref).max() < 1e-12 * np.abs(ref).max()
