@@ -6,8 +6,9 @@ terms are all exercised).
 Baselines measured in the same run: the element stiffness as the single einsum
 "ajeq,abeq,bkeq,eq->jke" (which fem2d used before 82cdf86) against `Space.stiffness_local`
 (batched matmuls on element-major copies), with the largest difference of the two; and a
-residual built together with its tangent (what every Newton evaluation did before) against a
-residual alone (`tangent=False`, which now leaves out the derivatives). Times are the median of
+residual that also builds the derivatives of the return map and of the Piola stress (what every
+residual did before 82cdf86, with the tangent matrix itself left for later as now) against a
+residual alone (`tangent=False`, which now leaves them out). Times are the median of
 `--repeat` calls in one process.
 
     python benchmarks/bench_tangent.py [--resolution fine] [--repeat 7]
@@ -17,7 +18,7 @@ import time
 
 import numpy as np
 
-from fem2d import dome
+from fem2d import dome, stepper
 from fem2d.material import piola, return_map
 from fem2d.stepper import Simulation
 from radial import load_scene
@@ -67,17 +68,22 @@ def main(argv=None):
     print(f"element stiffness, batched matmul:      {t_mm:7.3f} s  ({t_ein / t_mm:.2f} x faster; "
           f"largest difference {diff:.1e} of the largest entry)")
 
-    # a residual with its tangent (before) and alone (now), and the tangent built from it
-    t_full, ev_full = median_time(lambda: sim._evaluate(st, x, dt, tangent=True), a.repeat)
+    # a residual that builds the derivatives too (before) and one alone (now), and the tangent
+    # built after it; the same residual both ways
     t_res, ev = median_time(lambda: sim._evaluate(st, x, dt, tangent=False), a.repeat)
+    stepper.return_map = lambda *args, tangent=True: return_map(*args)
+    stepper.piola = lambda sigma, g, derivatives=True: piola(sigma, g)
+    try:
+        t_old, ev_old = median_time(lambda: sim._evaluate(st, x, dt, tangent=False), a.repeat)
+    finally:
+        stepper.return_map, stepper.piola = return_map, piola
     t_tan, K = median_time(ev["tangent"], a.repeat)
-    same_R = float(np.abs(ev["R"] - ev_full["R"]).max())
-    same_K = float(abs(K - ev_full["K"]).max())
-    print(f"residual with its tangent:              {t_full:7.3f} s")
-    print(f"residual alone:                         {t_res:7.3f} s  ({t_full / t_res:.2f} x faster)")
+    same_R = float(np.abs(ev["R"] - ev_old["R"]).max())
+    same_K = float(abs(K - sim._evaluate(st, x, dt, tangent=True)["K"]).max())
+    print(f"residual building the derivatives too:  {t_old:7.3f} s")
+    print(f"residual alone:                         {t_res:7.3f} s  ({t_old / t_res:.2f} x faster)")
     print(f"tangent asked for afterwards:           {t_tan:7.3f} s")
-    print(f"residual alone against with tangent: largest difference {same_R:.1e}; tangents {same_K:.1e}")
-
+    print(f"residuals, largest difference: {same_R:.1e}; tangent built later against with the residual: {same_K:.1e}")
 
 if __name__ == "__main__":
     main()

@@ -476,8 +476,8 @@ class Simulation:
         p1 = x[-1] if su.gas else 0.0
         g = sp_.g_of(du)
         pq = sp_.p_of(p)
-        # a residual alone leaves out the derivatives, which cost more than it: Newton evaluates
-        # about twice as many residuals as tangents (the tangent asks for them when it is built)
+        # a residual alone leaves out the derivatives, which cost nearly as much again: Newton
+        # evaluates more than twice as many residuals as tangents (the tangent builds them)
         m = return_map(st.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction, tangent=tangent)
         Ps = piola(m["s"], g, derivatives=False)[0]
         Pp = piola(-pq * M_VEC[:, None, None], g, derivatives=False)[0]
@@ -515,6 +515,8 @@ class Simulation:
         ev = dict(m=m, J=J, W=W, R=R, res=res, r_new=r_new)
 
         def build():
+            # built after a residual alone, the return map runs again with its derivatives (the
+            # stress it gives is the residual's: the same inputs)
             mt = m if tangent else return_map(st.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction)
             _, dPds, dPdg_s = piola(m["s"], g)
             dPdg_p = piola(-pq * M_VEC[:, None, None], g)[2]
