@@ -269,97 +269,146 @@ def _kick(N, dt, p1n, p2, r1n, r2n, inv_rho_M, F, ftau, gcos, vh, acc, vn, atau,
         vn[i] = vh[i] + 0.5 * dt * ai
 
 
+# the persistent scalars of run_dome between calls (fs: floats, ist: integers)
+F_P1, F_V1, F_T, F_WTAU, F_DPLAST, F_MINDT2, F_DTFREE, F_FLOOR = range(8)
+N_FS = 8
+I_STARTED, I_STATUS, I_STEPS, I_KRISE, I_KTIME, I_HROW, I_HSTRIDE, I_NHELD, I_PARITY = range(9)
+N_IST = 9
+# the per-node work arrays of run_dome (rows of `work`, (N_WORK, N+2))
+(W_VH, W_QH, W_R1H, W_R2H, W_ACC, W_F, W_TAULIM, W_ATAU_OLD, W_ATAU_NEW, W_WINV, W_VFAC,
+ W_HELD) = range(12)
+N_WORK = 12
+
+
 @njit(cache=True, fastmath=FAST, error_model="numpy")
 def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dtheta_half, vol_half,
              p1_0, V1_0, V_fixed, gamma, p2, rho, mu, c, k, H, rise_break, t_max, max_steps,
              cfl, motion, dt_first, visc, hyper, has_tau, has_g,
              rise_levels, rise_out, rise_time, time_levels, time_out,
-             hist, want_hist, final, scal):
-    """Advance the dome stage from t = 0 to breakdown, stop, t_max or max_steps.
+             hist, want_hist, final, scal, work, fs, ist, budget):
+    """Advance the dome stage from t = 0 towards breakdown, stop, t_max or max_steps, taking
+    at most `budget` steps in this call; returns the status code, RUNNING when the budget ran
+    out first (call again with the same arrays to go on: the state lives in them, so a solve
+    in several calls is the same to the bit as one in a single call, and the caller sees
+    Ctrl-C between calls).
 
-    r1s, r2s, vs: (2, N+1) ping-pong buffers (row 0 holds the initial state); taus: (2, N+1)
-    with tau0 at half nodes in columns 0..N-1. M, inv_rho_M, ftau, gcos, dc, wm: per node.
-    rise_levels (sorted) / time_levels (sorted): where to copy the state into rise_out /
-    time_out (k, 4, N+1); hist (cap, N_HIST). final (4, N+1) receives the state at the end
-    of the dome stage. scal (8,) receives t_end, p1_end, V1_end, apex rise, apex velocity,
-    steps, history rows, time of the last output.
-    Returns the status code.
+    r1s, r2s, vs, taus: (2, N+1) ping-pong buffers (row 0 holds the initial state on the first
+    call); taus has tau0 at half nodes in columns 0..N-1. M, inv_rho_M, ftau, gcos, dc, wm:
+    per node. rise_levels (sorted) / time_levels (sorted): where to copy the state into
+    rise_out / time_out (k, 4, N+1); hist (cap, N_HIST). final (4, N+1) receives the state at
+    the end of the dome stage. scal (9,) receives t_end, p1_end, V1_end, apex rise, apex
+    velocity, steps, history rows, profiles kept by rise, steps with rays held at the floor.
+    work (N_WORK, N+2), fs (N_FS,), ist (N_IST,): the kernel's own state, zeros on the first call.
     """
     n = r1s.shape[1]
     N = n - 1
     inv_dth = 1.0 / dtheta_half            # 1 / (theta_{j+1} - theta_j)
     dth2 = dtheta_half * dtheta_half
-    vh = np.zeros(n)       # v^{n+1/2}
-    Qh = np.zeros(n)       # flux at the half time step, nodes
-    r1h = np.zeros(n)      # geometry at the half time step
-    r2h = np.zeros(n)
-    acc = np.zeros(n)
-    F = np.zeros(n + 1)    # F[j + 1] = F_{j+1/2}, j = 0..N-1; F[0] = 0 (symmetry)
-    taulim = np.zeros(n)
-    atau_old = np.zeros(n)
-    atau_new = np.zeros(n)
-    winv = 1.0 / (r1s[0] * r1s[0] * r2s[0] * r2s[0])
-    vfac = np.zeros(n)
-    if visc > 0.0 or hyper > 0.0:
-        for j in range(N):
-            vfac[j] = math.sqrt(rho * 0.25 * (r1s[0, j] + r1s[0, j + 1]) * (r2s[0, j] + r2s[0, j + 1]) / mu)
+    vh = work[W_VH, :n]        # v^{n+1/2}
+    Qh = work[W_QH, :n]        # flux at the half time step, nodes
+    r1h = work[W_R1H, :n]      # geometry at the half time step
+    r2h = work[W_R2H, :n]
+    acc = work[W_ACC, :n]
+    F = work[W_F, :n + 1]      # F[j + 1] = F_{j+1/2}, j = 0..N-1; F[0] = 0 (symmetry)
+    taulim = work[W_TAULIM, :n]
+    atau_old = work[W_ATAU_OLD, :n]
+    atau_new = work[W_ATAU_NEW, :n]
+    winv = work[W_WINV, :n]
+    vfac = work[W_VFAC, :n]
+    held_f = work[W_HELD, :n]
+    held = np.zeros(n, np.bool_)
+    for i in range(n):
+        held[i] = held_f[i] != 0.0
     two_pi_3 = 2.0 * math.pi / 3.0
     half_pi_rho = math.pi * rho
-    # ping-pong state: separate 1D arrays (c: current, n: next), swapped after each step
-    r1c = r1s[0].copy()
-    r2c = r2s[0].copy()
-    vc = vs[0].copy()
-    tc = taus[0].copy()
-    r1n = r1c.copy()
-    r2n = r2c.copy()
-    vn = vc.copy()
-    tn = np.zeros(n)   # stays zero when the scene has no tangential stress
-    p1 = p1_0
-    V1 = V1_0
-    t = 0.0
-    wtau = 0.0
-    dplast = 0.0
-    r1_floor = FLOOR * r1s[0, 0]
-    held = np.zeros(n, np.bool_)
-    n_held_steps = 0
     nrise = rise_levels.shape[0]
     ntime = time_levels.shape[0]
-    krise = 0
-    ktime = 0
-    while ktime < ntime and time_levels[ktime] <= 0.0:
-        _interp_state(0.0, r1s[0], r2s[0], vs[0], taus[0], r1s[0], r2s[0], vs[0], taus[0],
-                      time_out[ktime])
-        ktime += 1
     hcap = hist.shape[0]
-    hrow = 0
-    hstride = 1
-    min_dt2 = 1e300
-
-    # --- tau limit, F and the acceleration at t = 0 -----------------------------------
-    if has_tau:
-        for j in range(N):
-            r1m = 0.5 * (r1s[0, j] + r1s[0, j + 1])
-            r2m = 0.5 * (r2s[0, j] + r2s[0, j + 1])
-            lim = tau_limit(c, k, shear_rate_and_mean_pressure(mu, r1m, r2m, p1, p2, r1m, r2m)[1])  # (3.8)
-            taulim[j] = lim
-            tj = min(max(taus[0, j], -lim), lim)
-            taus[0, j] = tj
-            F[j + 1] = (r2m * r2m - r1m * r1m) * sin_half[j] * tj
-            min_dt2 = min(min_dt2, r1m * r2m * dth2[j])
-    # a^0 by (3.6): the second kick's loop with dt = 0
-    _kick(N, 0.0, p1, p2, r1s[0], r2s[0], inv_rho_M, F, ftau, gcos, vh, acc, atau_new, atau_old,
-          has_tau, has_g)
-    acc[N] = 0.0
-    if want_hist:
-        _history_row(hist, 0, 0.0, 0.0, H, p1, V1, r1s[0], r2s[0], vs[0], taus[0], taulim, M,
-                     wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g, vol_half, mu)
-        hrow = 1
-
-    dt_free = dt_first      # the step the motion limit allows
     lim_d = motion * H
-    status = RUNNING
-    steps = 0
-    while status == RUNNING:
+    if ist[I_STARTED] == 0:
+        # --- the state at t = 0 ---------------------------------------------------------------
+        for i in range(n):
+            winv[i] = 1.0 / (r1s[0, i] * r1s[0, i] * r2s[0, i] * r2s[0, i])
+        if visc > 0.0 or hyper > 0.0:
+            for j in range(N):
+                vfac[j] = math.sqrt(rho * 0.25 * (r1s[0, j] + r1s[0, j + 1]) * (r2s[0, j] + r2s[0, j + 1]) / mu)
+        # ping-pong state: rows (c: current, n: next) of the buffers, swapped after each step
+        for i in range(n):
+            r1s[1, i] = r1s[0, i]
+            r2s[1, i] = r2s[0, i]
+            vs[1, i] = vs[0, i]
+            taus[1, i] = 0.0   # stays zero when the scene has no tangential stress
+        p1 = p1_0
+        fs[F_FLOOR] = FLOOR * r1s[0, 0]
+        ktime = 0
+        while ktime < ntime and time_levels[ktime] <= 0.0:
+            _interp_state(0.0, r1s[0], r2s[0], vs[0], taus[0], r1s[0], r2s[0], vs[0], taus[0],
+                          time_out[ktime])
+            ktime += 1
+        min_dt2 = 1e300
+        # --- tau limit, F and the acceleration at t = 0 -----------------------------------
+        if has_tau:
+            for j in range(N):
+                r1m = 0.5 * (r1s[0, j] + r1s[0, j + 1])
+                r2m = 0.5 * (r2s[0, j] + r2s[0, j + 1])
+                lim = tau_limit(c, k, shear_rate_and_mean_pressure(mu, r1m, r2m, p1, p2, r1m, r2m)[1])  # (3.8)
+                taulim[j] = lim
+                tj = min(max(taus[0, j], -lim), lim)
+                taus[0, j] = tj
+                F[j + 1] = (r2m * r2m - r1m * r1m) * sin_half[j] * tj
+                min_dt2 = min(min_dt2, r1m * r2m * dth2[j])
+        # a^0 by (3.6): the second kick's loop with dt = 0
+        _kick(N, 0.0, p1, p2, r1s[0], r2s[0], inv_rho_M, F, ftau, gcos, vh, acc, atau_new, atau_old,
+              has_tau, has_g)
+        acc[N] = 0.0
+        hrow = 0
+        if want_hist:
+            _history_row(hist, 0, 0.0, 0.0, H, p1, V1_0, r1s[0], r2s[0], vs[0], taus[0], taulim, M,
+                         wm, dc, gcos, 0.0, 0.0, rho, half_pi_rho, has_g, vol_half, mu)
+            hrow = 1
+        fs[F_P1] = p1
+        fs[F_V1] = V1_0
+        fs[F_T] = 0.0
+        fs[F_WTAU] = 0.0
+        fs[F_DPLAST] = 0.0
+        fs[F_MINDT2] = min_dt2
+        fs[F_DTFREE] = dt_first     # the step the motion limit allows
+        ist[I_STARTED] = 1
+        ist[I_STATUS] = RUNNING
+        ist[I_STEPS] = 0
+        ist[I_KRISE] = 0
+        ist[I_KTIME] = ktime
+        ist[I_HROW] = hrow
+        ist[I_HSTRIDE] = 1
+        ist[I_NHELD] = 0
+        ist[I_PARITY] = 0
+    # --- the persistent state -------------------------------------------------------------
+    par = ist[I_PARITY]
+    r1c = r1s[par]
+    r2c = r2s[par]
+    vc = vs[par]
+    tc = taus[par]
+    r1n = r1s[1 - par]
+    r2n = r2s[1 - par]
+    vn = vs[1 - par]
+    tn = taus[1 - par]
+    p1 = fs[F_P1]
+    V1 = fs[F_V1]
+    t = fs[F_T]
+    wtau = fs[F_WTAU]
+    dplast = fs[F_DPLAST]
+    min_dt2 = fs[F_MINDT2]
+    dt_free = fs[F_DTFREE]
+    r1_floor = fs[F_FLOOR]
+    status = ist[I_STATUS]
+    steps = ist[I_STEPS]
+    krise = ist[I_KRISE]
+    ktime = ist[I_KTIME]
+    hrow = ist[I_HROW]
+    hstride = ist[I_HSTRIDE]
+    n_held_steps = ist[I_NHELD]
+    stop_at = steps + budget
+    while status == RUNNING and steps < stop_at:
         # --- the time step ----------------------------------------------------------
         dt = dt_free
         if has_tau:
@@ -478,14 +527,32 @@ def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth
         r2c, r2n = r2n, r2c
         vc, vn = vn, vc
         tc, tn = tn, tc
+        par = 1 - par
         # --- the next step: the cavity wall moves at most `motion` * H -------------------
         est = dt * lim_d / dmax if dmax > 0.0 else 1e300
         dt_free = min(est, 1.25 * dt_free)
+    ist[I_PARITY] = par
+    fs[F_P1] = p1
+    fs[F_V1] = V1
+    fs[F_T] = t
+    fs[F_WTAU] = wtau
+    fs[F_DPLAST] = dplast
+    fs[F_MINDT2] = min_dt2
+    fs[F_DTFREE] = dt_free
+    ist[I_STATUS] = status
+    ist[I_STEPS] = steps
+    ist[I_KRISE] = krise
+    ist[I_KTIME] = ktime
+    ist[I_HROW] = hrow
+    ist[I_HSTRIDE] = hstride
+    ist[I_NHELD] = n_held_steps
+    for i in range(n):
+        held_f[i] = 1.0 if held[i] else 0.0
+    if status == RUNNING:
+        return status
     if status == TIMEOUT or status == STEP_LIMIT or status == FAILED:
-        if status == FAILED:     # keep the last good state, not the failed one
-            _interp_state(0.0, r1c, r2c, vc, tc, r1c, r2c, vc, tc, final)
-        else:
-            _interp_state(0.0, r1c, r2c, vc, tc, r1c, r2c, vc, tc, final)
+        # the last good state (a failed step was not taken into the current buffers)
+        _interp_state(0.0, r1c, r2c, vc, tc, r1c, r2c, vc, tc, final)
     S0 = sum_squares(final[0, 0], final[1, 0])
     scal[0] = t
     scal[1] = p1

@@ -19,7 +19,12 @@ from . import kernel as K
 from .ballistics import ballistic_stage
 from .scene import Scene, SceneError, load_scene
 
-__all__ = ["solve", "RadialResult", "Profile", "OUTCOMES", "HISTORY_FIELDS", "SolverOptionError"]
+__all__ = ["solve", "RadialResult", "Profile", "OUTCOMES", "HISTORY_FIELDS", "SolverOptionError", "VERIFIED_CELLS"]
+
+# the resolutions whose answers are verified (docs/limits.md, "Resolution": 10 and 20 cells
+# within 5.1% and 8.3% of 5000 cells; 2 cells give sand-404 a camouflet, 3 cells half its R+);
+# the command line refuses others, solve() runs them with a note
+VERIFIED_CELLS = (10, 5000)
 
 OUTCOMES = {
     "ejection": "the dome reached the breakdown rise and material was thrown out (R+ > 0)",
@@ -229,10 +234,19 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
     final = np.zeros((4, n))
     scal = np.zeros(9)
 
-    status = K.run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth, vol_half,
-                        p1_0, V1_0, V_fixed, gamma, p2, rho, mu, c, k, H, rise_break, t_max,
-                        int(max_steps), float(cfl), float(motion), dt_first, float(visc), float(hyper), has_tau, has_g,
-                        levels, rise_out, rise_time, tlev, time_out, hist, history, final, scal)
+    work = np.zeros((K.N_WORK, n + 1))
+    fs = np.zeros(K.N_FS)
+    ist = np.zeros(K.N_IST, np.int64)
+    # the kernel returns to Python every CHUNK_WORK / n steps (a few tens of ms at most), so
+    # that Ctrl-C and SIGTERM reach a long solve; the answer is the same to the bit
+    budget = max(64, CHUNK_WORK // n)
+    status = K.RUNNING
+    while status == K.RUNNING:
+        status = K.run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dth, vol_half,
+                            p1_0, V1_0, V_fixed, gamma, p2, rho, mu, c, k, H, rise_break, t_max,
+                            int(max_steps), float(cfl), float(motion), dt_first, float(visc), float(hyper), has_tau,
+                            has_g, levels, rise_out, rise_time, tlev, time_out, hist, history, final, scal,
+                            work, fs, ist, budget)
 
     t_end, p1_end, V1_end, rise_end, vapex_end, steps, hrows, nrise, nheld = scal
     r1f, r2f, vf, tauf = final
@@ -265,6 +279,9 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
             notes.append("no friction (k = 0): no slope stands, the slope correction is not applied")
         if b.theta_plus >= theta0 * (1 - 1e-9) or b.theta_plus > theta[-2]:
             notes.append("theta+ reached the edge of the moving region theta0: R+ is set by theta0")
+    if not VERIFIED_CELLS[0] <= N <= VERIFIED_CELLS[1]:
+        notes.append(f"{N} cells is outside the verified range {VERIFIED_CELLS[0]} to {VERIFIED_CELLS[1]} "
+                     "(docs/limits.md, 'Resolution'): the numbers are not vouched for")
     if nheld > 0:
         notes.append(f"the cavity wall was held at {K.FLOOR:g} r1(0) on some rays in {int(nheld)} steps "
                      "(long rays falling back: outside the model's validity, docs/limits.md)")
@@ -310,6 +327,8 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
 
 
 GRIDS = ("wave", "uniform")
+# node-steps of one kernel call (see solve): about 20-40 ms of work
+CHUNK_WORK = 4_000_000
 
 
 @functools.lru_cache(maxsize=64)

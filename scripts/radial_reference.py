@@ -1,0 +1,51 @@
+"""Save the radial model's answers on every shipped scene (R+, R_final, breakdown time, apex
+velocity, steps, and the histories sampled at 33 rows) as tests/data/radial_reference.json,
+the pin that tests/test_radial_reference.py holds every later change of the code to.
+
+    python scripts/radial_reference.py [--out tests/data/radial_reference.json] [--full FILE.npz]
+
+--full also writes every history column in full (for a bit-for-bit check of a restructuring
+against the commit before it; too large to ship)."""
+import argparse
+import json
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+import radial
+from radial.scene import scene_names
+
+CELLS = (200, 800)
+SAMPLES = 33
+
+
+def answers():
+    out, full = {}, {}
+    for name in scene_names():
+        for n in CELLS:
+            r = radial.solve(name, n, history=True)
+            h = r.history
+            rows = np.unique(np.linspace(0, len(h["time"]) - 1, SAMPLES).round().astype(int))
+            key = f"{name}@{n}"
+            out[key] = {"outcome": r.outcome, "crater_radius": r.crater_radius,
+                        "crater_radius_final": r.crater_radius_final, "breakdown_time": r.breakdown_time,
+                        "apex_velocity": r.apex_velocity, "steps": r.steps, "history_rows": len(h["time"]),
+                        "history": {k: [float(x) for x in h[k][rows]] for k in sorted(h)},
+                        "sample_rows": [int(i) for i in rows]}
+            for k, v in h.items():
+                full[f"{key}/{k}"] = v
+    return out, full
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", default="tests/data/radial_reference.json")
+    ap.add_argument("--full", default=None)
+    a = ap.parse_args()
+    out, full = answers()
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    Path(a.out).write_text(json.dumps({"commit": commit, "cells": CELLS, "scenes": out}, indent=1) + "\n")
+    if a.full:
+        np.savez(a.full, **full)
+    print(f"wrote {a.out} ({len(out)} runs) from {commit}")

@@ -1,0 +1,52 @@
+"""The radial model's answers pinned: every shipped scene at 200 and 800 cells against
+tests/data/radial_reference.json, saved by `python scripts/radial_reference.py` from the
+commit it names (before the kernel was split into interruptible chunks). A change of the
+numbers (R+, the final radius, the breakdown time, the apex velocity, the step count, the
+histories) fails here: the paper's model must stay exactly as it is."""
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import radial
+
+REF = json.loads((Path(__file__).parent / "data" / "radial_reference.json").read_text())
+RUNS = sorted(REF["scenes"])
+
+
+@pytest.mark.parametrize("key", RUNS)
+def test_radial_answers_unchanged(key):
+    name, cells = key.split("@")
+    want = REF["scenes"][key]
+    r = radial.solve(name, int(cells), history=True)
+    assert r.outcome == want["outcome"] and r.steps == want["steps"]
+    for k in ("crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity"):
+        # the same machine gives the same bits; 1e-12 leaves room for another CPU's rounding only
+        assert getattr(r, k) == pytest.approx(want[k], rel=1e-12, abs=1e-300), k
+    h = r.history
+    assert len(h["time"]) == want["history_rows"]
+    rows = want["sample_rows"]
+    for col, vals in want["history"].items():
+        got = h[col][rows]
+        scale = max(1e-300, float(np.max(np.abs(vals))))
+        assert np.allclose(got, vals, rtol=1e-11, atol=1e-11 * scale), col
+    assert math.isfinite(r.crater_radius)
+
+
+def test_a_solve_in_many_kernel_calls_is_the_same_to_the_bit(monkeypatch):
+    """The kernel returns to Python every CHUNK_WORK / cells steps (so that Ctrl-C reaches a
+    long solve); cutting a solve into 64-step calls must not change a bit of it."""
+    import radial.solver as S
+    one = radial.solve("schooner", 200, history=True, profiles=True, frame_times=[0.1, 0.5], heap=True)
+    assert one.steps > 10 * 64
+    monkeypatch.setattr(S, "CHUNK_WORK", 1)                    # 64 steps a call
+    many = radial.solve("schooner", 200, history=True, profiles=True, frame_times=[0.1, 0.5], heap=True)
+    assert many.steps == one.steps and many.crater_radius == one.crater_radius
+    assert many.breakdown_time == one.breakdown_time
+    for k in one.history:
+        assert np.array_equal(one.history[k], many.history[k]), k
+    for a, b in zip(one.frames, many.frames):
+        assert all(np.array_equal(a[1][k], b[1][k]) for k in a[1])
+    assert np.array_equal(one.heap_h, many.heap_h)
