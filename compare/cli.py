@@ -65,12 +65,16 @@ def _int_in(option, low, high):
         except ValueError:
             n = None
         if n is None or not low <= n <= high:
-            raise argparse.ArgumentTypeError(f"{option} {text!r}: it must be an integer from {low} to {high}")
+            why = ""
+            if option == "--cells":
+                why = (" (the range whose answers are verified, docs/limits.md 'Resolution': below 10 cells "
+                       "sand-404 comes out a camouflet or with half its crater radius; radial.solve runs others)")
+            raise argparse.ArgumentTypeError(f"{option} {text!r}: it must be an integer from {low} to {high}{why}")
         return n
     return f
 
 
-_cells = _int_in("--cells", 2, 10**6)
+_cells = _int_in("--cells", *radial.VERIFIED_CELLS)      # the verified range (docs/limits.md, "Resolution")
 _revolve = _int_in("--revolve", 0, 360)
 _workers = _int_in("--workers", 1, 1024)
 
@@ -99,6 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"fem2d mesh preset (default: {DEFAULT_RESOLUTION})")
     r.add_argument("--cells", type=_cells, default=200, help="radial model: cells in theta (default 200)")
     r.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>/)")
+    r.add_argument("--force", action="store_true", help="replace an output folder of another compare command (never a folder with files compare did not write)")
     r.add_argument("--revolve", type=_revolve, default=0,
                    help="write the radial model's VTK revolved into 3D with this many sectors (default 0: planar)")
     c = sub.add_parser("convergence", help="speed against error: the radial model at 25 to 800 cells and fem2d at "
@@ -110,12 +115,15 @@ def build_parser() -> argparse.ArgumentParser:
                    default=RESOLUTIONS, help="fem2d presets, comma-separated, coarse to fine (default all three; "
                    "fine takes about an hour); 'none' for the radial model only")
     c.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>/convergence/)")
+    c.add_argument("--force", action="store_true", help="replace an output folder of another compare command (never a folder with files compare did not write)")
     c.add_argument("--reuse", action="store_true",
                    help="take fem2d runs kept in the output folder (fem2d_<preset>.json) instead of running them")
     w = sub.add_parser("sweep", help="many variants of a scene from a sweep spec (TOML), on a local process pool "
                        "or a Dask cluster; results.csv, resumable")
     w.add_argument("spec", help="a sweep spec: a path, or the name of a shipped study (see docs/studies.md)")
     w.add_argument("--out", type=Path, default=None, help="output folder (default runs/sweeps/<spec name>/)")
+    w.add_argument("--force", action="store_true", help="start afresh in an output folder of compare that holds "
+                   "another sweep's results or another command's outputs (never one with files compare did not write)")
     w.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on this Dask distributed scheduler (e.g. tcp://host:8786) instead of local processes")
     w.add_argument("--workers", type=_workers, default=None,
@@ -127,7 +135,7 @@ def cmd_sweep(args) -> int:
     from .sweep import run_sweep, spec_path
     path = spec_path(args.spec)
     out = args.out if args.out is not None else Path("runs") / "sweeps" / path.stem
-    run_sweep(path, out, workers=args.workers, scheduler=args.scheduler)
+    run_sweep(path, out, workers=args.workers, scheduler=args.scheduler, force=args.force)
     return 0
 
 
@@ -155,7 +163,8 @@ def cmd_convergence(args) -> int:
     order = {r: i for i, r in enumerate(RESOLUTIONS)}
     out = args.out if args.out is not None else Path("runs") / scene.name / "convergence"
     run_convergence(scene, out, cells=tuple(sorted(set(args.cells))),
-                    presets=tuple(sorted(set(args.resolutions), key=order.get)), reuse=args.reuse)
+                    presets=tuple(sorted(set(args.resolutions), key=order.get)), reuse=args.reuse,
+                    force=args.force)
     return 0
 
 
@@ -172,16 +181,46 @@ def cmd_run(args) -> int:
     scene = load_scene(args.scene)
     out = args.out if args.out is not None else Path("runs") / scene.name
     run_scene(scene, out=out, only=args.only, cells=args.cells,
-              resolution=args.resolution or DEFAULT_RESOLUTION, revolve=args.revolve)
+              resolution=args.resolution or DEFAULT_RESOLUTION, revolve=args.revolve, force=args.force)
     return 0
 
 
+_SIGNAL = [None]          # the signal that stopped the command (exit status 128 + its number)
+
+
 def _terminate(signum, frame):
+    _SIGNAL[0] = signum
     raise KeyboardInterrupt            # SIGTERM cleans up as Ctrl-C does (no half-written output)
 
 
+class _Stopping:
+    """While the command stops (its last message printed), a second Ctrl-C or SIGTERM is
+    ignored; the handlers are restored afterwards (main() may run inside a caller's process)."""
+
+    def __enter__(self):
+        import signal
+        self.old = {}
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                self.old[sig] = signal.signal(sig, lambda *a: None)
+            except ValueError:         # not the main thread
+                pass
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+        for sig, h in self.old.items():
+            signal.signal(sig, h)
+        return False
+
+
 def main(argv=None) -> int:
+    """The command line; returns the exit status: 0 done, 2 bad input or a failure of the
+    environment (one line on stderr), 130 / 143 stopped by Ctrl-C / SIGTERM, 1 an internal
+    error (a bug: one line, the traceback with COMPARE_DEBUG=1)."""
+    import os
     import signal
+    _SIGNAL[0] = None
     try:
         signal.signal(signal.SIGTERM, _terminate)
     except ValueError:                 # not in the main thread (a caller's worker): leave it
@@ -192,11 +231,29 @@ def main(argv=None) -> int:
         return {"list": cmd_list, "run": cmd_run, "convergence": cmd_convergence,
                 "sweep": cmd_sweep}[args.command](args)
     except (UsageError, SceneError, OutputError, radial.SolverOptionError) as e:
-        print(f"error: {e}", file=sys.stderr)
+        with _Stopping():
+            print(f"error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+        with _Stopping():
+            sig = _SIGNAL[0] or signal.SIGINT
+            print("interrupted" if sig == signal.SIGINT else "terminated", file=sys.stderr)
+        return 128 + int(sig)
+    except MemoryError:
+        with _Stopping():
+            print("error: out of memory (a smaller --cells or --resolution needs less)", file=sys.stderr)
+        return 2
+    except OSError as e:               # the environment: a file system, a process limit
+        with _Stopping():
+            print(f"error: {getattr(e, 'filename', None) or 'compare'}: {e.strerror or e}", file=sys.stderr)
+        return 2
+    except Exception as e:             # a bug of compare: say so in one line
+        if os.environ.get("COMPARE_DEBUG"):
+            raise
+        with _Stopping():
+            print(f"internal error: {type(e).__name__}: {e} (a bug of compare; COMPARE_DEBUG=1 shows the "
+                  "traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

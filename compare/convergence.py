@@ -25,7 +25,7 @@ import numpy as np
 import radial
 
 from .match import profile_difference
-from .outputs import OutputError, atomic_write_text, write_json
+from .outputs import OutputError, atomic_write_text
 
 RADIAL_CELLS = (25, 50, 100, 200, 400, 800)
 PRESETS = ("coarse", "medium", "fine")
@@ -61,12 +61,21 @@ def radial_entry(scene, cells, repeats=5):
     return _entry("radial", f"{cells} cells", res, float(np.median(walls)))
 
 
-def fem_entry(scene, preset, folder: Path, reuse=False, echo=print):
-    """The FEM at a preset, from folder/fem2d_<preset>.json when reuse and it matches the scene."""
+def fem_entry(scene, preset, folder, reuse=False, echo=print):
+    """The FEM at a preset, from folder/fem2d_<preset>.json when reuse and it matches the scene.
+    folder: a compare.outputs.InPlace (or a path, for scripts)."""
     import fem2d
+    from .outputs import InPlace
+    if not isinstance(folder, InPlace):
+        folder = InPlace(folder, "convergence")
     path = folder / f"fem2d_{preset}.json"
     if reuse and path.exists():
-        d = json.loads(path.read_text())
+        try:
+            d = json.loads(path.read_text())
+            d["entry"]["wall_time"]
+        except (OSError, ValueError, KeyError, TypeError):
+            raise OutputError(f"{path}: not a kept fem2d run (truncated or not written by compare); "
+                              "run without --reuse to compute it again") from None
         if d.get("resolved_scene") != json.loads(json.dumps(scene.to_dict())):
             raise OutputError(f"{path}: it was computed for another scene (or other values); "
                               f"remove it or run without --reuse")
@@ -76,7 +85,8 @@ def fem_entry(scene, preset, folder: Path, reuse=False, echo=print):
     e = _entry("fem2d", preset, res, res.wall_time)
     e.update(volume_drift=float(res.volume_drift), energy_error=float(res.energy_error),
              steps=int(res.steps), remeshes=int(res.remeshes))
-    write_json(path, {"resolved_scene": scene.to_dict(), "entry": e})
+    folder.write_json(path.name, {"resolved_scene": scene.to_dict(), "entry": e})
+    folder.register(f"fem2d_{preset}_steps.csv")
     write_steps(folder / f"fem2d_{preset}_steps.csv", res.history)
     echo(f"fem2d {preset}: R+ {res.crater_radius:.5g} m, breakdown {res.breakdown_time:.5g} s, "
          f"{res.dofs} DOFs, {res.wall_time:.0f} s")
@@ -130,6 +140,12 @@ def observed_order(values, ratio=2.0):
     return math.log(abs(b - a) / abs(c - b)) / math.log(ratio)
 
 
+def _step(values):
+    """The last refinement's relative change, '-' where it has no meaning (R+ = 0: no crater)."""
+    a, b = values[-2], values[-1]
+    return f"{100 * (b / a - 1):+.2f}%" if a != 0 else ("0" if b == 0 else "-")
+
+
 def _f(x, spec=".3g"):
     return "-" if x is None else format(x, spec)
 
@@ -154,9 +170,11 @@ def table(scene, entries, ref):
             R = [e["crater_radius"] for e in es]
             tb = [e["breakdown_time"] for e in es]
             oR, ot = observed_order(R), observed_order(tb)
-            L.append(f"- {model}: R+ {' -> '.join(f'{x:.5g}' for x in R)} m (last step {100 * (R[-1] / R[-2] - 1):+.2f}%, "
+            words = sorted({e["outcome"] for e in es})
+            L.append(f"- {model}: R+ {' -> '.join(f'{x:.5g}' for x in R)} m (last step {_step(R)}, "
                      f"observed order {_f(oR, '.2f')}); breakdown time {' -> '.join(f'{x:.5g}' for x in tb)} s "
-                     f"(last step {100 * (tb[-1] / tb[-2] - 1):+.2f}%, observed order {_f(ot, '.2f')})")
+                     f"(last step {_step(tb)}, observed order {_f(ot, '.2f')})"
+                     + (f"; outcome {', '.join(words)}" if words != ["ejection"] else ""))
     fems = [e for e in entries if e["model"] == "fem2d"]
     if fems:
         L.append("- fem2d runs: " + "; ".join(f"{e['level']}: {e.get('steps')} steps, {e.get('remeshes')} remeshes, "
@@ -190,26 +208,37 @@ def figure(scene, entries, path):
     return save(fig, path)
 
 
-def run_convergence(scene, out: Path, cells=RADIAL_CELLS, presets=PRESETS, reuse=False, echo=print):
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+def run_convergence(scene, out: Path, cells=RADIAL_CELLS, presets=PRESETS, reuse=False, echo=print, force=False):
+    """Speed against error into the folder out (the policy of compare.outputs: new, empty or an
+    earlier `compare convergence` output; force: or another compare command's)."""
+    import importlib.util
+    from .outputs import InPlace
+    folder = InPlace(out, "convergence", force=force)     # refuses a folder that is not ours, before any work
     H = scene["charge.depth"]
     entries = []
     for n in cells:
         e = radial_entry(scene, n)
         entries.append(e)
         echo(f"radial {n:5d} cells: R+ {e['crater_radius']:.5g} m, breakdown {e['breakdown_time']:.5g} s, "
-             f"{1e3 * e['wall_time']:.3g} ms")
+             f"{1e3 * e['wall_time']:.3g} ms" + (f" ({e['outcome']})" if e["outcome"] != "ejection" else ""))
     for p in presets:
-        entries.append(fem_entry(scene, p, out, reuse=reuse, echo=echo))
+        entries.append(fem_entry(scene, p, folder, reuse=reuse, echo=echo))
     ref = errors(entries, H)
     text = table(scene, entries, ref)
-    write_json(out / "convergence.json", {"scene": scene.name, "reference": ref["level"] if ref else None,
-                                          "entries": [{k: v for k, v in e.items() if k != "profiles"}
-                                                      for e in entries]})
-    figure(scene, entries, out / "convergence.png")
-    atomic_write_text(out / "convergence.md", text + "\n![speed against error](convergence.png)\n")
+    folder.write_json("convergence.json", {"scene": scene.name, "reference": ref["level"] if ref else None,
+                                           "entries": [{k: v for k, v in e.items() if k != "profiles"}
+                                                       for e in entries]})
+    written = ["convergence.md", "convergence.json"]
+    if importlib.util.find_spec("matplotlib") is not None:
+        folder.register("convergence.png")
+        figure(scene, entries, folder / "convergence.png")
+        written.append("convergence.png")
+        fig_line = "\n![speed against error](convergence.png)\n"
+    else:
+        fig_line = "\n(no figure: matplotlib is not installed, pip install '.[viz]')\n"
+        echo("note: the figure convergence.png is not drawn: matplotlib is not installed (pip install '.[viz]')")
+    folder.write_text("convergence.md", text + fig_line)
     echo(text)
-    echo(f"wrote {out}/: convergence.md, convergence.json, convergence.png"
+    echo(f"wrote {folder.shown}/: {', '.join(written)}"
          + (f", fem2d_<preset>.json, fem2d_<preset>_steps.csv" if presets else ""))
     return entries

@@ -23,11 +23,23 @@ def _plt():
 
 def save(fig, path):
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.part.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    os.replace(tmp, path)
-    _plt().close(fig)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.part")        # the temporary name of compare.outputs
+    try:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight", format=path.suffix[1:] or "png")
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        _plt().close(fig)
     return path
+
+
+def _umask():
+    m = os.umask(0)
+    os.umask(m)
+    return m
 
 
 def profiles(pairs, H, path, title):

@@ -12,11 +12,8 @@ interrupt while writing leaves nothing.
 from __future__ import annotations
 
 import math
-import os
 import platform
-import shutil
 import sys
-import tempfile
 import time as _time
 from pathlib import Path
 
@@ -69,10 +66,14 @@ def final_surface(res, H, friction, n=200):
     return np.concatenate([xs_in, xs_out]), np.concatenate([z_in, z_out])
 
 
-def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=print, revolve=0) -> dict:
-    """Run the models on a scene, print the summaries, write the outputs; returns metrics."""
+def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=print, revolve=0,
+              force=False) -> dict:
+    """Run the models on a scene, print the summaries, write the outputs; returns metrics.
+
+    The output folder follows the policy of compare.outputs: it must be new, empty or an
+    earlier `compare run` output (force: or another compare command's)."""
     from .cli import UsageError
-    out = Path(out)
+    from .outputs import Staged, os_errors, signals_held
     want_radial = only in (None, "radial")
     want_fem = only in (None, "fem2d")
     if want_fem and not fem2d_available():
@@ -82,50 +83,29 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=
         echo("note: the finite-element reference's packages (scipy, scikit-fem, meshio) are missing: "
              "running the radial model only")
         want_fem = False
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.part-", dir=out.parent))
+    staged = Staged(out, "run", force=force)           # refuses a folder that is not ours, before any work
+    shown = staged.shown
     try:
-        metrics = _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve)
-        stale = out.with_name(out.name + ".incomplete")
-        if not metrics["complete"] and _holds_complete_run(out):
-            out = stale                                    # never replace a finished run by an unfinished one
-        _swap(tmp, out)
-        if metrics["complete"] and stale.is_dir():         # a finished run replaces its unfinished sibling
-            shutil.rmtree(stale, ignore_errors=True)
-            echo(f"removed {stale}/ (an interrupted earlier run of this folder)")
+        with os_errors(shown, "; the previous outputs are unchanged" if staged.out.exists() else "; nothing was written"):
+            metrics = _run(scene, staged.tmp, want_radial, want_fem, cells, resolution, echo, revolve)
+            where = staged.commit(complete=metrics["complete"], echo=echo)
     except BaseException as e:
-        shutil.rmtree(tmp, ignore_errors=True)
-        kept = "its previous contents are unchanged" if out.exists() else "nothing was written"
-        why = "interrupted" if isinstance(e, KeyboardInterrupt) else "the run did not finish"
-        print(f"{out}: {why}; {kept}", file=sys.stderr)
+        with signals_held():                           # a second Ctrl-C does not cut the clean-up short
+            staged.discard()
+        if not isinstance(e, OSError):
+            kept = "its previous contents are unchanged" if staged.out.exists() else "nothing was written"
+            why = "interrupted" if isinstance(e, KeyboardInterrupt) else "the run did not finish"
+            print(f"{shown}: {why}; {kept}", file=sys.stderr)
         raise
-    echo(f"wrote {out}/: " + ", ".join(sorted(p.name for p in out.iterdir() if p.suffix != ".vtu"))
-         + f" and {sum(1 for p in out.iterdir() if p.suffix == '.vtu')} .vtu files")
+    shown = shown if where == staged.out else where
+    names = sorted(p.name for p in where.iterdir() if not p.name.startswith("."))
+    echo(f"wrote {shown}/: " + ", ".join(n for n in names if not n.endswith(".vtu"))
+         + f" and {sum(1 for n in names if n.endswith('.vtu'))} .vtu files")
     if not metrics["complete"]:
-        print(f"{out}: interrupted ({metrics['interrupted']}); the finished frames are kept and metrics.json "
+        print(f"{shown}: interrupted ({metrics['interrupted']}); the finished frames are kept and metrics.json "
               "says \"complete\": false", file=sys.stderr)
         raise KeyboardInterrupt
     return metrics
-
-
-def _holds_complete_run(out: Path) -> bool:
-    import json
-    try:
-        return json.loads((out / "metrics.json").read_text()).get("complete", True) is not False
-    except (OSError, ValueError):
-        return out.exists() and any(out.iterdir())
-
-
-def _swap(tmp: Path, out: Path):
-    """Put the finished folder tmp in place of out."""
-    if out.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-        os.rmdir(old)
-        os.replace(out, old)
-        os.replace(tmp, out)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(tmp, out)
 
 
 def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):

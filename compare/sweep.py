@@ -43,7 +43,6 @@ import numpy as np
 import radial
 from radial.scene import SCHEMA, SceneError, load_scene
 
-from .outputs import atomic_write_text, write_json
 
 __all__ = ["SweepSpec", "load_spec", "run_sweep", "OUTPUTS", "SpecError"]
 
@@ -152,8 +151,10 @@ def load_spec(path) -> SweepSpec:
         raise SpecError(f"{where}: key 'models' = {models!r}: it must be a list of distinct names from "
                         f"{', '.join(MODELS)}")
     cells = raw.get("cells", 200)
-    if isinstance(cells, bool) or not isinstance(cells, int) or not 2 <= cells <= 10**6:
-        raise SpecError(f"{where}: key 'cells' = {cells!r}: it must be an integer from 2 to 1000000")
+    lo, hi = radial.VERIFIED_CELLS
+    if isinstance(cells, bool) or not isinstance(cells, int) or not lo <= cells <= hi:
+        raise SpecError(f"{where}: key 'cells' = {cells!r}: it must be an integer from {lo} to {hi} (the range whose "
+                        "answers are verified: docs/limits.md, 'Resolution')")
     resolution = raw.get("resolution", "coarse")
     from fem2d.dome import PRESETS
     if resolution not in PRESETS:
@@ -356,6 +357,64 @@ def read_table(path):
     return rows
 
 
+def read_kept_rows(path, spec):
+    """The rows of a results.csv that can be taken up for spec: {variant: row}, and the line
+    numbers of the rows that cannot (truncated, unreadable, duplicated, or not this spec's
+    variant); those are run again. A table with other columns is refused (SpecError)."""
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            lines = list(csv.reader(f))
+    except (UnicodeDecodeError, csv.Error) as e:
+        raise SpecError(f"{path}: not a results table of compare sweep ({e}); give another --out, or --force "
+                        "to start afresh") from None
+    cols = spec.columns()
+    if not lines or lines[0] != cols:
+        raise SpecError(f"{path}: its columns are not those of this sweep ({spec.path}); give another --out, or "
+                        "--force to start afresh")
+    kept, bad = {}, []
+    for lineno, fields in enumerate(lines[1:], start=2):
+        row = _parse_row(fields, cols, spec)
+        if row is None or row["variant"] in kept:
+            bad.append(lineno)
+            continue
+        kept[row["variant"]] = row
+    return kept, bad
+
+
+def _parse_row(fields, cols, spec):
+    if len(fields) != len(cols):
+        return None
+    row = dict(zip(cols, fields))
+    try:
+        i = int(row["variant"])
+    except ValueError:
+        return None
+    if not 0 <= i < len(spec.variants):
+        return None
+    row["variant"] = i
+    var = spec.variants[i]
+    for k in spec.keys:                        # the inputs must be this variant's, as the table writes them
+        want = var[k] if k in var else spec.base[k]
+        if row[k] != _cell(want):
+            return None
+    for m in spec.models:                      # every output a number (or empty) and the outcome a word
+        for o in (FEM_OUTPUTS if m == "fem2d" else OUTPUTS):
+            v = row[f"{m}_{o}"]
+            if o == "outcome":
+                if v not in _WORDS:
+                    return None
+            elif v != "":
+                try:
+                    if not math.isfinite(float(v)):
+                        return None
+                except ValueError:
+                    return None
+    return row
+
+
+_WORDS = set(radial.OUTCOMES) | {"interrupted"}
+
+
 class _Progress:
     def __init__(self, total, done, stream=sys.stderr, enabled=None):
         self.total, self.done0, self.done = total, done, done
@@ -386,44 +445,60 @@ class _Progress:
 
 
 def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print, progress=None,
-              max_variants=None) -> dict:
+              max_variants=None, force=False) -> dict:
     """Run a sweep (a SweepSpec or a spec path) into the folder out; returns its summary.
 
     workers: processes of the local pool (default: the machine's cores; 1 runs in this
     process); scheduler: the address of a Dask distributed scheduler instead of the pool.
     A results.csv already in `out` from the same spec is taken up and only the missing
-    variants are run. max_variants: stop after this many new variants (for tests)."""
+    variants are run (rows that are truncated or unreadable are run again, and said). The
+    folder follows the policy of compare.outputs; force: start afresh where it holds another
+    sweep's results or another command's outputs. max_variants: stop after this many new
+    variants (for tests)."""
+    from .outputs import InPlace, check_out_path, claim
     if not isinstance(spec, SweepSpec):
         spec = load_spec(spec)
-    out = Path(out)
-    client = _dask_client(scheduler) if scheduler else None   # before anything is written
-    out.mkdir(parents=True, exist_ok=True)
+    res = check_out_path(out)
+    claim(res, "sweep", Path(out), force)               # refuses a folder that is not ours, before any work
     cols = spec.columns()
     rows = {}
-    meta_path, table_path = out / "sweep.json", out / "results.csv"
+    table_path = Path(out) / "results.csv"
     walls = {}
-    if table_path.exists():
+    fresh = False
+    if (res / "results.csv").exists():
         try:
-            meta = json.loads(meta_path.read_text())
+            meta = json.loads((res / "sweep.json").read_text())
         except (OSError, ValueError):
             meta = {}
         if meta.get("fingerprint") != spec.fingerprint:
-            raise SpecError(f"{table_path}: it holds the results of another sweep (spec {meta.get('spec', '?')}); "
-                            "give another --out, or remove the folder")
-        for r in read_table(table_path):
-            rows[r["variant"]] = r
-        walls = {int(k): v for k, v in meta.get("wall_times", {}).items()}
+            if not force:
+                raise SpecError(f"{table_path}: it holds the results of another sweep (spec {meta.get('spec', '?')}); "
+                                "give another --out, or --force to start afresh there")
+            fresh = True
+        else:
+            rows, bad = read_kept_rows(res / "results.csv", spec)
+            if bad:
+                echo(f"note: {table_path}: {len(bad)} row(s) could not be taken up (truncated, unreadable or not this "
+                     f"sweep's variants; lines {', '.join(map(str, bad[:8]))}{' ...' if len(bad) > 8 else ''}): "
+                     "they are run again")
+            walls = {int(k): v for k, v in meta.get("wall_times", {}).items() if int(k) in rows}
+    client = _dask_client(scheduler) if scheduler else None   # before anything is written
+    folder = InPlace(out, "sweep", force=force)
+    if fresh:
+        for name in ("results.csv", "sweep.json"):
+            folder.remove(name)
     todo = [(i, v) for i, v in enumerate(spec.variants) if i not in rows]
     if max_variants is not None:
         todo = todo[:max_variants]
     n_total = len(spec.variants)
+    out = folder.shown
     echo(f"sweep {spec.name}: {n_total} variants of {spec.base.name} ({', '.join(spec.models)}), "
          f"{len(rows)} already in {table_path}, {len(todo)} to run")
     t0 = _time.perf_counter()
     base_dict = spec.base.to_dict()
     if chunk is None:
         per = 1 if "fem2d" in spec.models else 64
-        chunk = max(1, min(per, math.ceil(len(todo) / (4 * (workers or os.cpu_count() or 1))) or 1))
+        chunk = max(1, min(per, math.ceil(len(todo) / (4 * (workers or _cpus()))) or 1))
     chunks = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
     prog = _Progress(n_total, len(rows), enabled=progress)
     last_write = [_time.perf_counter()]
@@ -431,7 +506,7 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
     def save(force=False):
         if not force and _time.perf_counter() - last_write[0] < 2.0:
             return
-        _write(spec, out, cols, rows, walls)
+        _write(spec, folder, cols, rows, walls)
         last_write[0] = _time.perf_counter()
 
     def take(result):
@@ -445,17 +520,20 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
     try:
         if scheduler:
             _run_dask(client, args, chunks, take)
-        elif (workers or os.cpu_count() or 1) == 1 or len(chunks) <= 1:
+        elif (workers or _cpus()) == 1 or len(chunks) <= 1:
             for c in chunks:
                 take(run_chunk(*args, c))
         else:
-            _run_pool(workers or os.cpu_count(), args, chunks, take)
+            _run_pool(workers or _cpus(), args, chunks, take)
     except BaseException as e:          # keep every finished row, whatever stopped the sweep
         prog.close()
-        save(force=True)
+        try:
+            save(force=True)
+            kept = f"{len(rows)} of {n_total} variants kept in results.csv (run the same command again to go on)"
+        except OSError as w:            # the disk is full or gone: say so, the last good table stays
+            kept = f"the last table could not be written ({w}); results.csv holds what was written before"
         why = "interrupted" if isinstance(e, KeyboardInterrupt) else f"stopped by an error ({type(e).__name__})"
-        print(f"{out}: {why}; {len(rows)} of {n_total} variants kept in results.csv "
-              "(run the same command again to go on)", file=sys.stderr)
+        print(f"{out}: {why}; {kept}", file=sys.stderr)
         raise
     prog.close()
     save(force=True)
@@ -469,9 +547,9 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
     return summary
 
 
-def _write(spec, out, cols, rows, walls):
-    atomic_write_text(out / "results.csv", table_text(cols, rows.values()))
-    write_json(out / "sweep.json", {"spec": spec.path, "fingerprint": spec.fingerprint, "base": spec.base.name,
+def _write(spec, folder, cols, rows, walls):
+    folder.write_text("results.csv", table_text(cols, rows.values()))
+    folder.write_json("sweep.json", {"spec": spec.path, "fingerprint": spec.fingerprint, "base": spec.base.name,
                                     "models": spec.models, "cells": spec.cells, "resolution": spec.resolution,
                                     "variants": len(spec.variants), "done": len(rows),
                                     "complete": len(rows) == len(spec.variants), "design": spec.design,
@@ -484,19 +562,104 @@ def _version():
     return code_version()
 
 
-def _run_pool(workers, args, chunks, take):
-    import concurrent.futures as cf
-    import multiprocessing as mp
-    ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-        futs = [ex.submit(run_chunk, *args, c) for c in chunks]
+def _cpus():
+    """The CPUs this process may run on (a batch job's share, not the machine's)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def _worker(conn, parent):
+    """A pool worker: chunks in through conn, rows (or the exception) out. Ctrl-C is the
+    parent's to handle (a terminal sends it to the whole group); SIGTERM ends the worker at
+    once, and so does the parent's death (Linux)."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with_parent(parent)
+    while True:
         try:
-            for f in cf.as_completed(futs):
-                take(f.result())
-        except BaseException:
-            for f in futs:
-                f.cancel()
-            raise
+            task = conn.recv()
+        except EOFError:
+            return
+        if task is None:
+            return
+        try:
+            conn.send(("ok", run_chunk(*task)))
+        except BaseException as e:      # noqa: BLE001 - the parent re-raises it
+            try:
+                conn.send(("error", e))
+            except Exception:
+                conn.send(("error", RuntimeError(f"{type(e).__name__}: {e}")))
+
+
+def _die_with_parent(parent):
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        import signal
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM))            # PR_SET_PDEATHSIG
+        if os.getppid() != parent:                    # the parent died before the call
+            os._exit(1)
+    except (OSError, AttributeError):
+        pass
+
+
+def _run_pool(workers, args, chunks, take):
+    """Run the chunks on `workers` forked processes, each fed one chunk at a time through a
+    pipe. No threads and no queues: on Ctrl-C, SIGTERM or an error the workers are ended at
+    once (SIGTERM, then SIGKILL after 1 s) and joined, so nothing is left running and
+    nothing waits at exit."""
+    import multiprocessing as mp
+    from multiprocessing.connection import wait
+    ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    procs, conns, busy = [], [], {}
+    pending = list(reversed(chunks))
+    try:
+        for _ in range(min(workers, len(chunks))):
+            a, b = ctx.Pipe()
+            p = ctx.Process(target=_worker, args=(b, os.getpid()), daemon=True)
+            p.start()
+            b.close()
+            procs.append(p)
+            conns.append(a)
+        for c in conns:
+            if pending:
+                c.send((*args, pending.pop()))
+                busy[c] = True
+        while busy:
+            for c in wait(list(busy)):
+                try:
+                    kind, value = c.recv()
+                except EOFError:
+                    raise RuntimeError("a sweep worker process died (killed, or out of memory)") from None
+                if kind == "error":
+                    raise value
+                take(value)
+                if pending:
+                    c.send((*args, pending.pop()))
+                else:
+                    del busy[c]
+                    c.send(None)
+    finally:
+        _stop(procs)
+        for c in conns:
+            c.close()
+
+
+def _stop(procs):
+    """End and join the worker processes, whatever they are doing."""
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(1.0)
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
 
 
 def _dask_client(address):
@@ -514,9 +677,14 @@ def _dask_client(address):
 
 def _run_dask(client, args, chunks, take):
     from dask.distributed import as_completed
+    futs = []
     try:
         futs = [client.submit(run_chunk, *args, c, pure=False) for c in chunks]
         for f in as_completed(futs):
             take(f.result())
     finally:
-        client.close()
+        try:                            # the cluster is the user's: stop our work on it, quickly
+            client.cancel(futs, force=True)
+        except Exception:               # noqa: BLE001 - the scheduler may be gone already
+            pass
+        client.close(timeout=2)

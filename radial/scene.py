@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -110,6 +111,8 @@ SCHEMA: tuple[Key, ...] = (
 )
 
 _BY_DOTTED = {k.dotted: k for k in SCHEMA}
+# a scene's name names its output folder: a plain file name, never '.', '..' or a path
+_PLAIN_NAME = re.compile(r"[^\W][\w.+-]{0,99}")
 SECTIONS = ("charge", "medium", "ambient", "model", "observed")
 # free-form tables: [source] maps dotted keys (or "scene") to provenance strings
 FREE_TABLES = ("source",)
@@ -157,22 +160,16 @@ class Scene:
         return out
 
     def to_toml(self) -> str:
-        """The resolved scene as TOML text (reads back to the same scene)."""
+        """The resolved scene as TOML text (reads back to the same scene: tomli-w escapes every
+        string, newlines and quotes included)."""
+        import tomli_w
         d = self.to_dict()
-        lines = [f"name = {_toml_value(d['name'])}", f"title = {_toml_value(d.get('title', ''))}"]
+        ordered = {"name": d["name"], "title": d.get("title", "")}
         for sec in SECTIONS + FREE_TABLES:
             if sec in d:
-                lines.append(f"\n[{sec}]")
-                for k, v in d[sec].items():
-                    key = k if k.replace("_", "").isalnum() else _toml_value(k)
-                    lines.append(f"{key} = {_toml_value(v)}")
-        return "\n".join(lines) + "\n"
-
-
-def _toml_value(v) -> str:
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    return repr(float(v))
+                ordered[sec] = {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, str) else v)
+                                for k, v in d[sec].items()}
+        return tomli_w.dumps(ordered)
 
 
 def shipped_scene_path(name: str) -> Path | None:
@@ -277,14 +274,18 @@ def _check_value(path: str, key: Key, v):
             close = difflib.get_close_matches(v, key.choices, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise SceneError(f"{path}: key '{d}' = {v!r}{hint}: it must be {key.allowed()}.")
-        if key.name == "name" and (not v or any(ch in v for ch in "/\\ \t")):
-            raise SceneError(f"{path}: key 'name' = {v!r}: it must be a non-empty string without "
-                             "spaces or slashes (it names the output folder).")
+        if key.name == "name" and not _PLAIN_NAME.fullmatch(v):
+            raise SceneError(f"{path}: key 'name' = {v!r}: it must be a plain file name (it names the output "
+                             "folder): 1 to 100 letters, digits, '_', '-', '+' or '.', not starting with '.' or '-'.")
         return v
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise SceneError(f"{path}: key '{d}' = {v!r} has the wrong type; it must be {key.allowed()}"
                          f" [{key.unit}].")
-    x = float(v)
+    try:
+        x = float(v)
+    except OverflowError:                  # an integer of hundreds of digits
+        raise SceneError(f"{path}: key '{d}' = {str(v)[:8]}... (an integer of {len(str(abs(v)))} digits) is too "
+                         f"large; it must be {key.allowed()} [{key.unit}].") from None
     if not math.isfinite(x):
         raise SceneError(f"{path}: key '{d}' = {v!r} is not finite; it must be {key.allowed()} [{key.unit}].")
     bad = False

@@ -44,7 +44,9 @@ def test_run_radial_writes_metrics(tmp_path, capsys):
     (["run", "sand-404", "--cels", "100"], ["--cels", "did you mean '--cells'"]),
     (["run", "sand-404", "--resolution"], ["--resolution", "expected one argument"]),
     (["run", "sand-404", "--revolve", "400"], ["--revolve", "0 to 360"]),
-    (["run", "sand-404", "--only", "radial", "--cells", "1"], ["--cells", "2 to 1000000"]),
+    (["run", "sand-404", "--only", "radial", "--cells", "1"], ["--cells", "10 to 5000", "verified"]),
+    (["run", "sand-404", "--only", "radial", "--cells", "3"], ["--cells", "10 to 5000", "verified"]),
+    (["run", "sand-404", "--only", "radial", "--cells", "5001"], ["--cells", "10 to 5000", "verified"]),
     (["convergence", "sand-404", "--resolutions", "coarse,ultra"], ["ultra", "coarse, medium, fine"]),
     (["convergence", "sand-404", "--cells", "25,x"], ["--cells", "integer"]),
     (["run"], ["scene"]),
@@ -149,7 +151,7 @@ def test_interrupt_keeps_the_finished_frames(tmp_path):
     meshio = pytest.importorskip("meshio")
     out = tmp_path / "o"
     code, rest, err = _start_and_interrupt(tmp_path, out, 4.0)
-    assert code == 130 and "interrupted" in err and "Traceback" not in err, err
+    assert code == 143 and "interrupted" in err and "Traceback" not in err, err
     assert sorted(q.name for q in tmp_path.iterdir()) == ["o"]         # no temporary folder left
     m = json.loads((out / "metrics.json").read_text())
     assert m["complete"] is False and "fem2d stopped at t = " in m["interrupted"]
@@ -170,7 +172,7 @@ def test_interrupt_keeps_the_finished_frames(tmp_path):
     assert main(["run", "sand-404", "--only", "radial", "--cells", "50", "--out", str(done)]) == 0
     before = {q.name: q.read_bytes() for q in done.iterdir()}
     code, rest, err = _start_and_interrupt(tmp_path, done, 2.0)
-    assert code == 130 and "done.incomplete" in err
+    assert code == 143 and "done.incomplete" in err
     assert {q.name: q.read_bytes() for q in done.iterdir()} == before
     assert json.loads((tmp_path / "done.incomplete" / "metrics.json").read_text())["complete"] is False
     assert main(["run", "sand-404", "--only", "radial", "--cells", "50", "--out", str(done)]) == 0
@@ -183,7 +185,7 @@ def test_run_without_the_viz_extra_writes_metrics_and_report(tmp_path, monkeypat
     monkeypatch.setattr(R, "_have", lambda m: False if m in ("matplotlib", "meshio") else real(m))
     out = tmp_path / "o"
     assert main(["run", "sand-404", "--only", "radial", "--out", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "report.md", "scene.toml"]
+    assert sorted(p.name for p in out.iterdir()) == [".compare-output.json", "metrics.json", "report.md", "scene.toml"]
     assert "matplotlib is not installed" in (out / "report.md").read_text()
     assert "pip install '.[viz]'" in capsys.readouterr().out
 
