@@ -211,8 +211,8 @@ def figure(scene, entries, path):
 def run_convergence(scene, out: Path, cells=RADIAL_CELLS, presets=PRESETS, reuse=False, echo=print, force=False):
     """Speed against error into the folder out (the policy of compare.outputs: new, empty or an
     earlier `compare convergence` output; force: or another compare command's)."""
-    import importlib.util
     from .outputs import InPlace
+    from .run import _have
     folder = InPlace(out, "convergence", force=force)     # refuses a folder that is not ours, before any work
     H = scene["charge.depth"]
     entries = []
@@ -229,7 +229,7 @@ def run_convergence(scene, out: Path, cells=RADIAL_CELLS, presets=PRESETS, reuse
                                            "entries": [{k: v for k, v in e.items() if k != "profiles"}
                                                        for e in entries]})
     written = ["convergence.md", "convergence.json"]
-    if importlib.util.find_spec("matplotlib") is not None:
+    if _have("matplotlib"):
         folder.register("convergence.png")
         figure(scene, entries, folder / "convergence.png")
         written.append("convergence.png")

@@ -34,8 +34,13 @@ def code_version() -> dict:
 
 
 def _have(module: str) -> bool:
-    import importlib.util
-    return importlib.util.find_spec(module) is not None
+    """Can the optional package be imported (not merely found: a broken install counts as absent)?"""
+    import importlib
+    try:
+        importlib.import_module(module)
+        return True
+    except ImportError:
+        return False
 
 
 def fem2d_available() -> bool:

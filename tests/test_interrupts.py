@@ -1,0 +1,225 @@
+"""Ctrl-C and SIGTERM as users send them: real signals to real `compare` processes.
+
+A terminal's Ctrl-C goes to the whole foreground process group, so each command runs in a
+session of its own and the signal goes to its group (os.killpg), or to the main process alone
+(kill, as a batch system's SIGTERM does). Each must end within about 2 s with status 130 (143
+for SIGTERM), leave no process of its own running, keep what the docs say it keeps and leave
+no temporary file. The pool sweep is tried several times (a hang that comes one time in two
+is caught); `-m slow` tries it 20 times."""
+import csv
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+CLI = [sys.executable, "-m", "compare.cli"]
+
+
+def _start(args, cwd):
+    return subprocess.Popen(CLI + list(args), cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True, stdin=subprocess.DEVNULL)
+
+
+def _wait_for_line(p, word, limit=120):
+    t0 = time.monotonic()
+    for line in p.stdout:
+        if word in line:
+            return line
+        assert time.monotonic() - t0 < limit, f"no line with {word!r}"
+    raise AssertionError(f"the process ended before printing {word!r}: {p.stderr.read()}")
+
+
+def _group(pgid):
+    """Processes of a process group still alive (not zombies)."""
+    alive = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            alive.append(int(d.name))
+    return alive
+
+
+def _children(pid):
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                if int((d / "stat").read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                    out.append(int(d.name))
+            except OSError:
+                pass
+    return out
+
+
+def _signal_and_time(p, sig, group):
+    kids = _children(p.pid)
+    t0 = time.monotonic()
+    (os.killpg if group else os.kill)(p.pid, sig)
+    try:
+        out, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.communicate()
+        raise AssertionError("the command did not end within 30 s of the signal (a hang)")
+    took = time.monotonic() - t0
+    time.sleep(0.3)
+    left = _group(p.pid) + [k for k in kids if Path(f"/proc/{k}").exists()
+                            and (Path(f"/proc/{k}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z")]
+    return took, out, err, sorted(set(left))
+
+
+def _spec(tmp_path, samples=48):
+    spec = tmp_path / "pool.toml"
+    spec.write_text('base = "schooner"\nmodels = ["radial"]\ncells = 1000\n'
+                    '[vary]\n"medium.friction" = [0.3, 0.9]\n"charge.depth" = [90.0, 130.0]\n'
+                    f'[design]\nkind = "lhs"\nsamples = {samples}\nseed = 3\n')
+    return spec
+
+
+def _pool_try(tmp_path, k, sig, group, wait):
+    out = tmp_path / f"sw{k}"
+    p = _start(["sweep", str(_spec(tmp_path)), "--out", str(out), "--workers", "2"], tmp_path)
+    _wait_for_line(p, "to run")
+    time.sleep(wait)
+    took, _, err, left = _signal_and_time(p, sig, group)
+    want = 130 if sig == signal.SIGINT else 143
+    assert p.returncode == want and "Traceback" not in err, (p.returncode, err)
+    assert took < 2.0, f"try {k}: {took:.2f} s to end"
+    assert not left, f"try {k}: processes left: {left}"
+    rows = list(csv.DictReader(open(out / "results.csv")))       # the finished rows are kept, whole
+    assert all(r["radial_outcome"] in ("ejection", "camouflet", "fallback") for r in rows)
+    assert "kept in results.csv" in err
+    assert not [q.name for q in out.iterdir() if q.name.endswith(".part")]
+    return took, len(rows)
+
+
+def _pool_tries(tmp_path, n):
+    rng = random.Random(7)
+    stats = []
+    for k in range(n):
+        sig = signal.SIGINT if k % 3 != 2 else signal.SIGTERM
+        stats.append(_pool_try(tmp_path, k, sig, group=(k % 2 == 0), wait=rng.uniform(0.2, 3.2)))
+    return stats
+
+
+def test_ctrl_c_on_a_pool_sweep_ends_it_every_time(tmp_path):
+    stats = _pool_tries(tmp_path, 6)
+    assert any(n > 0 for _, n in stats)                  # some tries came after finished chunks
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_a_pool_sweep_20_times(tmp_path):
+    stats = _pool_tries(tmp_path, 20)
+    print("pool sweep interrupts: seconds to end", [round(t, 2) for t, _ in stats], "rows kept",
+          [n for _, n in stats])
+
+
+def test_a_resumed_pool_sweep_after_ctrl_c_completes_the_same_table(tmp_path):
+    """Interrupted, then run again: the table is that of an uninterrupted run in one process."""
+    spec = _spec(tmp_path, samples=60)
+    out = tmp_path / "sw"
+    p = _start(["sweep", str(spec), "--out", str(out), "--workers", "2"], tmp_path)
+    _wait_for_line(p, "to run")
+    time.sleep(2.5)
+    _signal_and_time(p, signal.SIGINT, True)
+    assert p.returncode in (0, 130)
+    r = subprocess.run(CLI + ["sweep", str(spec), "--out", str(out), "--workers", "2"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    one = tmp_path / "one"
+    r = subprocess.run(CLI + ["sweep", str(spec), "--out", str(one), "--workers", "1"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert (out / "results.csv").read_text() == (one / "results.csv").read_text()
+
+
+def test_ctrl_c_reaches_a_long_radial_solve(tmp_path):
+    """A stiff sand (mu = 1e9 Pa) at 5000 cells: over a minute in one solve, one compiled call
+    before the kernel was cut into chunks. Ctrl-C ends it within 2 s, with nothing written."""
+    import radial.scene
+    text = Path(radial.scene.shipped_scene_path("sand-404")).read_text()
+    assert "shear_modulus = 3.1e5 " in text
+    scene = tmp_path / "stiff.toml"
+    scene.write_text(text.replace("shear_modulus = 3.1e5 ", "shear_modulus = 1.0e9 "))
+    p = _start(["run", str(scene), "--only", "radial", "--cells", "5000", "--out", "o"], tmp_path)
+    time.sleep(3.0)                                       # imports done, well inside the solves
+    assert p.poll() is None
+    took, out, err, left = _signal_and_time(p, signal.SIGINT, True)
+    assert p.returncode == 130 and "Traceback" not in err, err
+    assert took < 2.0, took
+    assert not left
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["stiff.toml"]    # no output folder, no temporary one
+
+
+def test_sigterm_reaches_a_radial_solve_called_from_python(tmp_path):
+    """radial.solve itself (no CLI): SIGTERM with a handler that raises, as a caller's would."""
+    code = ("import signal, radial\n"
+            "def stop(*a): raise KeyboardInterrupt\n"
+            "signal.signal(signal.SIGTERM, stop)\n"
+            "radial.solve('schooner', 200)\n"
+            "print('ready', flush=True)\n"
+            "try:\n"
+            "    radial.solve('schooner', 5000); radial.solve('schooner', 5000)\n"
+            "except KeyboardInterrupt:\n"
+            "    print('stopped', flush=True)\n")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         cwd=tmp_path)
+    assert p.stdout.readline().strip() == "ready"
+    time.sleep(0.5)
+    t0 = time.monotonic()
+    p.send_signal(signal.SIGTERM)
+    out, err = p.communicate(timeout=30)
+    assert time.monotonic() - t0 < 1.0 and out.strip() == "stopped", (out, err)
+
+
+def test_ctrl_c_during_fem2d_keeps_the_frames_within_2_s(tmp_path):
+    p = _start(["run", "sand-404", "--resolution", "coarse", "--out", "o"], tmp_path)
+    _wait_for_line(p, "wall time")                        # the radial summary: fem2d is running
+    time.sleep(3.0)
+    took, out, err, left = _signal_and_time(p, signal.SIGINT, True)
+    assert p.returncode == 130 and "Traceback" not in err, err
+    assert took < 2.5, took
+    assert not left
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert m["complete"] is False and m["fem2d"]["outcome"] == "interrupted"
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["o"]
+
+
+def test_ctrl_c_on_a_dask_sweep(tmp_path):
+    """A sweep on a Dask cluster (a local one, in its own process): Ctrl-C ends compare within
+    2 s with the finished rows kept; the cluster, the user's, keeps running."""
+    pytest.importorskip("dask.distributed")
+    code = ("from dask.distributed import LocalCluster\n"
+            "import time\n"
+            "c = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None)\n"
+            "print(c.scheduler_address, flush=True)\n"
+            "time.sleep(300)\n")
+    cl = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                          start_new_session=True, cwd=tmp_path)
+    try:
+        addr = cl.stdout.readline().strip()
+        assert addr.startswith("tcp://"), addr
+        out = tmp_path / "sw"
+        p = _start(["sweep", str(_spec(tmp_path, samples=400)), "--out", str(out), "--scheduler", addr], tmp_path)
+        _wait_for_line(p, "to run")
+        time.sleep(3.0)
+        took, _, err, left = _signal_and_time(p, signal.SIGINT, False)
+        assert p.returncode == 130 and "Traceback" not in err, err
+        assert took < 2.0, took
+        assert not left
+        assert "kept in results.csv" in err and (out / "results.csv").exists()
+        assert cl.poll() is None                          # the user's cluster is still there
+    finally:
+        os.killpg(cl.pid, signal.SIGKILL)
+        cl.wait()
