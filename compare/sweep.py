@@ -476,7 +476,12 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
                                 "give another --out, or --force to start afresh there")
             fresh = True
         else:
-            rows, bad = read_kept_rows(res / "results.csv", spec)
+            try:
+                rows, bad = read_kept_rows(res / "results.csv", spec)
+            except SpecError:
+                if not force:
+                    raise
+                rows, bad, fresh = {}, [], True
             if bad:
                 echo(f"note: {table_path}: {len(bad)} row(s) could not be taken up (truncated, unreadable or not this "
                      f"sweep's variants; lines {', '.join(map(str, bad[:8]))}{' ...' if len(bad) > 8 else ''}): "

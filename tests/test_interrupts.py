@@ -79,7 +79,7 @@ def _signal_and_time(p, sig, group):
     return took, out, err, sorted(set(left))
 
 
-def _spec(tmp_path, samples=48):
+def _spec(tmp_path, samples=200):
     spec = tmp_path / "pool.toml"
     spec.write_text('base = "schooner"\nmodels = ["radial"]\ncells = 1000\n'
                     '[vary]\n"medium.friction" = [0.3, 0.9]\n"charge.depth" = [90.0, 130.0]\n'
@@ -87,17 +87,34 @@ def _spec(tmp_path, samples=48):
     return spec
 
 
+def _rows(table):
+    try:
+        return list(csv.DictReader(open(table)))
+    except OSError:
+        return []
+
+
 def _pool_try(tmp_path, k, sig, group, wait):
+    """One try; wait None: signal as soon as results.csv holds finished rows (they must stay)."""
     out = tmp_path / f"sw{k}"
     p = _start(["sweep", str(_spec(tmp_path)), "--out", str(out), "--workers", "2"], tmp_path)
     _wait_for_line(p, "to run")
-    time.sleep(wait)
+    if wait is None:
+        t0 = time.monotonic()
+        while not _rows(out / "results.csv"):
+            assert time.monotonic() - t0 < 60 and p.poll() is None, "no rows written"
+            time.sleep(0.05)
+        seen = len(_rows(out / "results.csv"))
+    else:
+        time.sleep(wait)
+        seen = 0
     took, _, err, left = _signal_and_time(p, sig, group)
     want = 130 if sig == signal.SIGINT else 143
     assert p.returncode == want and "Traceback" not in err, (p.returncode, err)
     assert took < 2.0, f"try {k}: {took:.2f} s to end"
     assert not left, f"try {k}: processes left: {left}"
     rows = list(csv.DictReader(open(out / "results.csv")))       # the finished rows are kept, whole
+    assert len(rows) >= seen
     assert all(r["radial_outcome"] in ("ejection", "camouflet", "fallback") for r in rows)
     assert "kept in results.csv" in err
     assert not [q.name for q in out.iterdir() if q.name.endswith(".part")]
@@ -109,7 +126,8 @@ def _pool_tries(tmp_path, n):
     stats = []
     for k in range(n):
         sig = signal.SIGINT if k % 3 != 2 else signal.SIGTERM
-        stats.append(_pool_try(tmp_path, k, sig, group=(k % 2 == 0), wait=rng.uniform(0.2, 3.2)))
+        wait = rng.uniform(0.2, 3.2) if k < n - 1 else None
+        stats.append(_pool_try(tmp_path, k, sig, group=(k % 2 == 0), wait=wait))
     return stats
 
 
@@ -156,6 +174,7 @@ def test_ctrl_c_reaches_a_long_radial_solve(tmp_path):
     time.sleep(3.0)                                       # imports done, well inside the solves
     assert p.poll() is None
     took, out, err, left = _signal_and_time(p, signal.SIGINT, True)
+    print(f"radial interrupt: {took:.2f} s")
     assert p.returncode == 130 and "Traceback" not in err, err
     assert took < 2.0, took
     assert not left
@@ -189,6 +208,7 @@ def test_ctrl_c_during_fem2d_keeps_the_frames_within_2_s(tmp_path):
     time.sleep(3.0)
     took, out, err, left = _signal_and_time(p, signal.SIGINT, True)
     assert p.returncode == 130 and "Traceback" not in err, err
+    print(f"fem2d interrupt: {took:.2f} s")
     assert took < 2.5, took
     assert not left
     m = json.loads((tmp_path / "o" / "metrics.json").read_text())
@@ -215,6 +235,7 @@ def test_ctrl_c_on_a_dask_sweep(tmp_path):
         _wait_for_line(p, "to run")
         time.sleep(3.0)
         took, _, err, left = _signal_and_time(p, signal.SIGINT, False)
+        print(f"dask interrupt: {took:.2f} s")
         assert p.returncode == 130 and "Traceback" not in err, err
         assert took < 2.0, took
         assert not left
