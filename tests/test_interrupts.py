@@ -62,10 +62,17 @@ def _children(pid):
     return out
 
 
-def _signal_and_time(p, sig, group):
+def _signal_and_time(p, sig, group, twice=False):
+    """Send sig (to the group or the process), twice in a row if asked (an impatient user)."""
     kids = _children(p.pid)
     t0 = time.monotonic()
     (os.killpg if group else os.kill)(p.pid, sig)
+    if twice:
+        time.sleep(0.03)
+        try:
+            (os.killpg if group else os.kill)(p.pid, sig)
+        except ProcessLookupError:
+            pass
     try:
         out, err = p.communicate(timeout=30)
     except subprocess.TimeoutExpired:
@@ -108,7 +115,7 @@ def _pool_try(tmp_path, k, sig, group, wait):
     else:
         time.sleep(wait)
         seen = 0
-    took, _, err, left = _signal_and_time(p, sig, group)
+    took, _, err, left = _signal_and_time(p, sig, group, twice=(k % 4 == 1))
     want = 130 if sig == signal.SIGINT else 143
     assert p.returncode == want and "Traceback" not in err, (p.returncode, err)
     assert took < 2.0, f"try {k}: {took:.2f} s to end"
