@@ -4,6 +4,7 @@ converges. The finite-element runs of the same cases are in tests/test_fem2d_har
 (slow). docs/limits.md has the numbers these tests check."""
 import math
 
+import hypothesis
 import numpy as np
 import pytest
 
@@ -60,8 +61,17 @@ def test_theta_max_near_90_stays_finite_and_converges():
         assert_converges(vals)
         R.append(vals[-1])
     assert np.all(np.diff(R) > 0)
-    r = finite(radial.solve(SAND.replace(**{"model.theta_max_deg": 89.9999}), 200))
-    assert r.outcome == "ejection" and r.crater_radius < 0.2 * SAND["charge.depth"] / math.cos(math.radians(89.0))
+    # theta0 = 89.9999 deg. Measured (this test's runs, radial at commit e1f1e8d): R+ = 0.1751 m
+    # at 200 cells, 0.1696 m at 800, 0.1681 m at 3200; its neighbours at 3200 cells are
+    # 0.1596 m (89.9 deg), 0.1721 m (89.99 deg, docs/limits.md) and 0.1856 m (89.999 deg). So
+    # the converged R+ lies in 0.15-0.19 m (+-12% about 0.168 m; a 2x error fails), and
+    # 200 cells are within 6% of 3200 (measured 4.2%; 2.1% at 89.99 deg, docs/limits.md).
+    # (R+ does not keep growing here: 89.9999 deg gives less than 89.999 deg.)
+    s = SAND.replace(**{"model.theta_max_deg": 89.9999})
+    r, fine = finite(radial.solve(s, 200)), finite(radial.solve(s, 3200))
+    assert r.outcome == "ejection" and fine.outcome == "ejection"
+    assert 0.15 < fine.crater_radius < 0.19, fine.crater_radius
+    assert abs(r.crater_radius / fine.crater_radius - 1.0) < 0.06, (r.crater_radius, fine.crater_radius)
 
 
 # -- thin and deep -----------------------------------------------------------------------------
@@ -183,7 +193,6 @@ def test_resolutions_from_10_to_5000_cells(name):
 
 # -- every draw of the valid box ---------------------------------------------------------------
 
-hypothesis = pytest.importorskip("hypothesis")
 st = hypothesis.strategies
 
 

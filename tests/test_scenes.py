@@ -103,13 +103,24 @@ def test_replace_validates():
 
 
 def test_energy_and_gas_fraction_give_the_cavity_pressure():
+    """Without charge.cavity_pressure, p1(0) is the internal energy beta E of an ideal gas
+    filling the sphere of radius r1 (READING.md, section 4): p1 = 3 (gamma - 1) beta E /
+    (4 pi r1^3), written here. The history's first row is the state at t = 0, before any
+    expansion, so it must hold to round-off; a wrong factor (gamma instead of gamma - 1, the
+    OCR's gamma - 4, a missing beta) fails. The gas then holds beta E in the cavity's whole sphere; after the one step it
+    has expanded: lower."""
     s = load_scene("schooner")
-    r = radial.solve(s, 20, max_steps=1)
     E, beta, g, r1 = s["charge.energy"], s["charge.gas_fraction"], s["charge.gamma"], s["charge.cavity_radius"]
-    assert s["charge.cavity_pressure"] is None
+    assert s["charge.cavity_pressure"] is None and 0 < beta < 1 and E > 0
     p1 = 3 * (g - 1) * beta * E / (4 * math.pi * r1 ** 3)
-    assert r.outcome == "step_limit"
-    assert r.cavity_pressure == pytest.approx(p1, rel=0.05)   # one step of expansion
+    r = radial.solve(s, 20, max_steps=1, history=True)
+    h = r.history
+    assert r.outcome == "step_limit" and r.steps == 1
+    assert h["time"][0] == 0.0
+    assert h["cavity_pressure"][0] == pytest.approx(p1, rel=1e-12)
+    assert h["cavity_volume"][0] == pytest.approx(4 / 3 * math.pi * r1 ** 3, rel=1e-12)   # the whole sphere
+    assert h["gas_energy"][0] == pytest.approx(beta * E, rel=1e-12)                      # holds beta E
+    assert r.cavity_pressure < p1
 
 
 def test_scene_format_doc_lists_every_key():
