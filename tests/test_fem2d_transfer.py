@@ -1,12 +1,16 @@
 """Tests of fem2d.transfer: point location in isoparametric meshes and field transfer between meshes."""
-import time
+import json
+import os
+import subprocess
+import sys
+import textwrap
 
+import matplotlib  # noqa: F401  (the test extra has it: the locator's fast path is tested here)
 import numpy as np
 import pytest
 
 skfem = pytest.importorskip("skfem")
 pytest.importorskip("scipy")
-pytest.importorskip("matplotlib")
 
 from fem2d.transfer import (  # noqa: E402
     Locator,
@@ -164,24 +168,93 @@ def test_project_reference_is_the_nearest_point_of_the_triangle():
         assert np.array_equal(P[:, inside], X[:, inside])
 
 
-def test_locate_100k_points_is_fast():
+def test_locate_100k_points():
+    """100k random points of a 4800-element curved mesh: all but the boundary slivers found
+    inside, each mapped back onto itself by its element's map, and the rest at most the
+    boundary error away. (Its speed is measured by benchmarks/bench_locate.py.)"""
     mesh = polar_mesh(40, 60)                                     # 4800 curved elements
-    t0 = time.perf_counter()
     loc = Locator(mesh)
-    t_build = time.perf_counter() - t0
     rng = np.random.default_rng(4)
     x = random_in_annulus(100_000, rng)
-    t0 = time.perf_counter()
     res = loc.locate(x)
-    t_locate = time.perf_counter() - t0
-    print(f"build {t_build:.3f} s, locate 100k {t_locate:.3f} s, "
-          f"fallback {np.mean(~res.inside):.4f} outside")
-    assert t_locate < 3.0
     ins = res.inside
     assert ins.mean() > 0.99                                       # all but the boundary slivers
     assert np.abs(loc._F(res.ref[:, ins], res.element[ins]) - x[:, ins]).max() < 1e-11
     # points beyond the (curved P2) boundary are at most the boundary error away
     assert res.distance.max() < 1e-3
+
+
+# the same location without matplotlib, in a child process where it cannot be imported: the
+# trapezoid map is missing, and stage 2 (nearest centroids, Newton, projection) locates every point
+_LOCATE_CHILD = textwrap.dedent("""
+    import importlib.abc, json, sys
+    block = json.loads(sys.argv[1])
+    if block:
+        class NoMatplotlib(importlib.abc.MetaPathFinder):
+            def find_spec(self, name, path, target=None):
+                if name == "matplotlib" or name.startswith("matplotlib."):
+                    raise ImportError("matplotlib is blocked in this test")
+                return None
+        sys.meta_path.insert(0, NoMatplotlib())
+    import numpy as np
+    from fem2d.mesh import RayMeshSpec, ray_mesh
+    from fem2d.transfer import Locator
+    old = ray_mesh(RayMeshSpec(0.078, 0.033, 0.35, 10, 4, 8)).quadratic()
+    new = ray_mesh(RayMeshSpec(0.078, 0.033, 0.35, 13, 5, 10)).quadratic()
+    rng = np.random.default_rng(21)
+    # the dof locations of another mesh of the domain (what re-meshing locates), and random
+    # points of the box around it (inside, in the slivers at curved edges, and outside)
+    box = np.stack([rng.uniform(0.0, 0.36, 3000), rng.uniform(-0.43, 0.01, 3000)])
+    x = np.concatenate([new.doflocs, box], axis=1)
+    loc = Locator(old)
+    res = loc.locate(x)
+    json.dump(dict(matplotlib_loaded="matplotlib" in sys.modules, trifinder=loc.trifinder is not None,
+                   x=x.tolist(), element=res.element.tolist(), ref=res.ref.tolist(), inside=res.inside.tolist(),
+                   distance=res.distance.tolist()), sys.stdout)
+""")
+
+
+def _locate_in_child(block):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (os.path.dirname(os.path.dirname(
+        os.path.abspath(__file__))), os.environ.get("PYTHONPATH")) if p))
+    out = subprocess.run([sys.executable, "-c", _LOCATE_CHILD, json.dumps(block)], capture_output=True,
+                         text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    return d, {k: np.asarray(d[k]) for k in ("x", "element", "ref", "inside", "distance")}
+
+
+def test_locate_without_matplotlib_finds_the_same_elements():
+    """The locator's fallback when matplotlib cannot be imported (the base install has no
+    matplotlib): in a child process whose import of matplotlib raises ImportError, the
+    locator has no trapezoid map and stage 2 locates every point; it must find the same
+    element, reference coordinates, inside flags and distances as the matplotlib path (run
+    in a child process without the block, the same code) for the dof locations of another
+    mesh of the domain and random points in and around it; a point on an edge or vertex
+    shared by two elements may get either, but then its reference coordinates must be on the
+    triangle's edge and its element's map must give the point back (checked here with the
+    old mesh's element maps). It can fail: a fallback that misses elements (too few
+    candidates, a wrong screen of the straight triangles) or gets other reference coordinates
+    gives other answers; and the child checks that matplotlib was really not loaded under
+    the block and really used without it."""
+    from fem2d.mesh import RayMeshSpec, ray_mesh
+
+    blocked, b = _locate_in_child(True)
+    normal, a = _locate_in_child(False)
+    assert not blocked["matplotlib_loaded"] and not blocked["trifinder"]
+    assert normal["matplotlib_loaded"] and normal["trifinder"]
+    assert np.array_equal(a["x"], b["x"])
+    ins = a["inside"]
+    assert ins.sum() > 0.5 * ins.size and not ins.all()                  # points of both kinds
+    assert np.array_equal(b["inside"], ins)
+    same = b["element"] == a["element"]
+    edge = np.minimum(np.minimum(b["ref"][0], b["ref"][1]), 1.0 - b["ref"][0] - b["ref"][1])
+    assert np.all(same | (ins & (np.abs(edge) < 1e-10))), np.flatnonzero(~same)
+    assert same.mean() > 0.999, same.mean()
+    assert np.abs(b["ref"] - a["ref"])[:, same].max() < 1e-12
+    assert np.abs(b["distance"] - a["distance"]).max() < 1e-12
+    loc = Locator(ray_mesh(RayMeshSpec(0.078, 0.033, 0.35, 10, 4, 8)).quadratic())
+    assert np.abs(loc._F(b["ref"][:, ins], b["element"][ins]) - b["x"][:, ins]).max() < 1e-12
 
 
 # ----------------------------------------------------------------------------- nodal fields
