@@ -113,7 +113,10 @@ class LinearSolver:
                 self._pattern = (A.indptr.copy(), A.indices.copy())
             self.lu = A
         else:
-            self.lu = spla.splu(A.tocsc(), permc_spec="COLAMD")
+            try:
+                self.lu = spla.splu(A.tocsc(), permc_spec="COLAMD")
+            except RuntimeError as e:          # "Factor is exactly singular": a degenerate tangent
+                raise StepFailed(f"the tangent cannot be factorised ({e})") from None
 
     def drop(self):
         """Forget the factorisation and the ordering (after a failed step: they may come from a

@@ -95,3 +95,13 @@ def test_fem2d_hard_case_extra_coarse(name):
     f = check_case(name, XCOARSE)
     for key, value, tol in COARSE_ANSWERS[name]:
         assert getattr(f, key) == pytest.approx(value, rel=tol), (key, getattr(f, key), value)
+
+
+def test_a_singular_tangent_is_a_failed_step_not_an_exception():
+    """A deep charge on a very coarse mesh meets a tangent that SuperLU cannot factorise
+    ("Factor is exactly singular"): once a RuntimeError out of fem2d.solve (a traceback through
+    the CLI), now a failed step, cut and retried; the run ends with its word."""
+    s = SAND.replace(**{"charge.depth": 3 * H})
+    f = fem2d.solve(s, resolution=dict(n_up=16, n_down=6, growth=1.7), progress=False)
+    assert f.outcome == "camouflet" and f.crater_radius == 0.0
+    assert math.isfinite(f.breakdown_time) and f.breakdown_time > 0
