@@ -195,22 +195,28 @@ def _terminate(signum, frame):
 
 class _Stopping:
     """While the command stops (its last message printed), a second Ctrl-C or SIGTERM is
-    ignored; the handlers are restored afterwards (main() may run inside a caller's process)."""
+    ignored. As the program (argv None) it stays ignored until the process exits, so that an
+    impatient second Ctrl-C cannot turn status 130 into a death by signal; called from Python
+    with an argv (a caller's process, the tests), the handlers are restored."""
+
+    def __init__(self, restore):
+        self.restore = restore
 
     def __enter__(self):
         import signal
         self.old = {}
         for sig in (signal.SIGINT, signal.SIGTERM):
             try:
-                self.old[sig] = signal.signal(sig, lambda *a: None)
+                self.old[sig] = signal.signal(sig, signal.SIG_IGN)
             except ValueError:         # not the main thread
                 pass
         return self
 
     def __exit__(self, *exc):
         import signal
-        for sig, h in self.old.items():
-            signal.signal(sig, h)
+        if self.restore:
+            for sig, h in self.old.items():
+                signal.signal(sig, h)
         return False
 
 
@@ -231,26 +237,26 @@ def main(argv=None) -> int:
         return {"list": cmd_list, "run": cmd_run, "convergence": cmd_convergence,
                 "sweep": cmd_sweep}[args.command](args)
     except (UsageError, SceneError, OutputError, radial.SolverOptionError) as e:
-        with _Stopping():
+        with _Stopping(restore=argv is not None):
             print(f"error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        with _Stopping():
+        with _Stopping(restore=argv is not None):
             sig = _SIGNAL[0] or signal.SIGINT
             print("interrupted" if sig == signal.SIGINT else "terminated", file=sys.stderr)
         return 128 + int(sig)
     except MemoryError:
-        with _Stopping():
+        with _Stopping(restore=argv is not None):
             print("error: out of memory (a smaller --cells or --resolution needs less)", file=sys.stderr)
         return 2
     except OSError as e:               # the environment: a file system, a process limit
-        with _Stopping():
+        with _Stopping(restore=argv is not None):
             print(f"error: {getattr(e, 'filename', None) or 'compare'}: {e.strerror or e}", file=sys.stderr)
         return 2
     except Exception as e:             # a bug of compare: say so in one line
         if os.environ.get("COMPARE_DEBUG"):
             raise
-        with _Stopping():
+        with _Stopping(restore=argv is not None):
             print(f"internal error: {type(e).__name__}: {e} (a bug of compare; COMPARE_DEBUG=1 shows the "
                   "traceback)", file=sys.stderr)
         return 1

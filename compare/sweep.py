@@ -536,7 +536,9 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
             save(force=True)
             kept = f"{len(rows)} of {n_total} variants kept in results.csv (run the same command again to go on)"
         except OSError as w:            # the disk is full or gone: say so, the last good table stays
-            kept = f"the last table could not be written ({w}); results.csv holds what was written before"
+            kept = (f"the last table could not be written ({w}); "
+                    + ("results.csv holds the rows written before" if (folder / "results.csv").exists()
+                       else "no rows were kept"))
         why = "interrupted" if isinstance(e, KeyboardInterrupt) else f"stopped by an error ({type(e).__name__})"
         print(f"{out}: {why}; {kept}", file=sys.stderr)
         raise
@@ -650,9 +652,11 @@ def _run_pool(workers, args, chunks, take):
                     del busy[c]
                     c.send(None)
     finally:
-        _stop(procs)
-        for c in conns:
-            c.close()
+        from .outputs import signals_held
+        with signals_held():            # a second Ctrl-C must not leave workers running
+            _stop(procs)
+            for c in conns:
+                c.close()
 
 
 def _stop(procs):

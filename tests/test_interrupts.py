@@ -251,3 +251,27 @@ def test_ctrl_c_on_a_dask_sweep(tmp_path):
     finally:
         os.killpg(cl.pid, signal.SIGKILL)
         cl.wait()
+
+
+def test_an_impatient_second_ctrl_c(tmp_path):
+    """Ctrl-C twice (the second 0 to 150 ms after the first, as an impatient user presses it):
+    still status 130, no traceback, no worker left. A second signal that came after the first
+    had been handled once killed the process by SIGINT (status -2) in about one try in six."""
+    rng = random.Random(11)
+    for k in range(10):
+        out = tmp_path / f"sw{k}"
+        p = _start(["sweep", str(_spec(tmp_path)), "--out", str(out), "--workers", "2"], tmp_path)
+        _wait_for_line(p, "to run")
+        time.sleep(rng.uniform(0.2, 1.0))
+        kids = _children(p.pid)
+        os.killpg(p.pid, signal.SIGINT)
+        time.sleep(rng.uniform(0.0, 0.15))
+        try:
+            os.killpg(p.pid, signal.SIGINT)
+        except ProcessLookupError:
+            pass
+        out_, err = p.communicate(timeout=30)
+        assert p.returncode == 130 and "Traceback" not in err, (k, p.returncode, err)
+        time.sleep(0.3)
+        assert not _group(p.pid) and not [q for q in kids if Path(f"/proc/{q}").exists()
+                                          and Path(f"/proc/{q}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
