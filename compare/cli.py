@@ -18,6 +18,7 @@ from pathlib import Path
 import radial
 from radial.scene import SceneError, load_scene, scene_names
 
+from .errors import UsageError
 from .outputs import OutputError
 from .sweep import SpecError
 
@@ -26,10 +27,6 @@ RESOLUTIONS = ("coarse", "medium", "fine")
 # breakdown time, and a few minutes for a scene (docs/verification.md, "dome stage")
 DEFAULT_RESOLUTION = "medium"
 MODELS = ("radial", "fem2d")
-
-
-class UsageError(Exception):
-    """Bad command-line input: printed as one line, exit status 2."""
 
 
 class _Parser(argparse.ArgumentParser):

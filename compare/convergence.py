@@ -184,8 +184,8 @@ def table(scene, entries, ref):
 
 
 def figure(scene, entries, path):
-    from .figures import FEM, RAD, _plt, save
-    plt = _plt()
+    from .figures import FEM, RAD, pyplot, save
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, key, label in ((axes[0], "R_err", "crater radius R+: relative error"),
                            (axes[1], "profile_err", "dome profile: max difference / H")):

@@ -14,7 +14,8 @@ __all__ = ["profiles", "histories", "pressure", "craters", "heap", "fem_field", 
 RAD, FEM, OBS = "#1f77b4", "#d62728", "#2ca02c"
 
 
-def _plt():
+def pyplot():
+    """matplotlib.pyplot with the Agg backend (figures are written to files)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -32,7 +33,7 @@ def save(fig, path):
         tmp.unlink(missing_ok=True)
         raise
     finally:
-        _plt().close(fig)
+        pyplot().close(fig)
     return path
 
 
@@ -44,7 +45,7 @@ def _umask():
 
 def profiles(pairs, H, path, title):
     """Dome profiles of both models at the matched apex rises over the initial ground."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.2))
     styles = ["-", "--", ":"]
     xmax = 0.0
@@ -70,7 +71,7 @@ def profiles(pairs, H, path, title):
 
 def histories(rad, fem, H, path, title):
     """Apex rise and apex velocity against time, both models."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
     for r, col, name in ((rad, RAD, "radial"), (fem, FEM, "fem2d")):
         if r is None or r.history is None:
@@ -107,7 +108,7 @@ def _log_axes(fig, ax, xlabel, ylabel, title, path, plain=False):
 
 
 def pressure(rad, fem, path, title):
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.8))
     for r, col, name in ((rad, RAD, "radial"), (fem, FEM, "fem2d")):
         if r is None or r.history is None:
@@ -118,7 +119,7 @@ def pressure(rad, fem, path, title):
 
 def craters(entries, path, title):
     """Bars of crater radii: entries of (label, value [m], colour)."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.6))
     labels = [e[0] for e in entries]
     vals = [e[1] for e in entries]
@@ -135,7 +136,7 @@ def craters(entries, path, title):
 
 def heap(rad, fem, R_ref, D_ref, path, title):
     """Heap thickness against distance, both models, with the empirical ejecta law."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.8))
     top = 0.0
     for r, col, name in ((rad, RAD, "radial"), (fem, FEM, "fem2d")):
@@ -196,7 +197,7 @@ def _fem_field_pyvista(fr, path, title, H):
 
 
 def _fem_field_mpl(fr, path, title, H):
-    plt = _plt()
+    plt = pyplot()
     from matplotlib.tri import Triangulation
     dl = fr["doflocs"]
     nv = dl.shape[1] - fr["ub_facet"].shape[1]

@@ -20,7 +20,9 @@ from pathlib import Path
 import numpy as np
 
 import radial
+from radial.ballistics import final_ground
 
+from .errors import UsageError
 from .outputs import atomic_write_text, write_json
 
 N_FRAMES = 12
@@ -52,32 +54,12 @@ def fem2d_available() -> bool:
     return callable(getattr(fem2d, "solve", None))
 
 
-def final_surface(res, H, friction, n=200):
-    """The ground after the crater forms: the slumped cone of radius R_final (its volume that of
-    the intermediate cone) and the heap beyond; (x, z)."""
-    Rf = res.crater_radius_final
-    xs_in = np.linspace(0.0, Rf, n // 2) if Rf > 0 else np.zeros(0)
-    if Rf > 0:
-        D = H ** 3 * math.tan(res.theta_plus) ** 2 / Rf ** 2 if res.slope_corrected else H
-        z_in = -D * (1.0 - xs_in / Rf)
-    else:
-        z_in = np.zeros(0)
-    if res.heap_x is not None:
-        out = res.heap_x > Rf
-        xs_out, z_out = res.heap_x[out], res.heap_h[out]
-    else:
-        xs_out = np.linspace(Rf, 3 * max(Rf, H), n // 2)
-        z_out = np.zeros_like(xs_out)
-    return np.concatenate([xs_in, xs_out]), np.concatenate([z_in, z_out])
-
-
 def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=print, revolve=0,
               force=False) -> dict:
     """Run the models on a scene, print the summaries, write the outputs; returns metrics.
 
     The output folder follows the policy of compare.outputs: it must be new, empty or an
     earlier `compare run` output (force: or another compare command's)."""
-    from .cli import UsageError
     from .outputs import Staged, os_errors, signals_held
     want_radial = only in (None, "radial")
     want_fem = only in (None, "fem2d")
@@ -230,12 +212,12 @@ def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
     if _have("meshio"):
         if rr is not None:
             write_radial_series(rr.theta, rr.frames, H, tmp, "radial", revolve=revolve)
-            x, z = final_surface(rr, H, v["medium.friction"])
+            x, z = final_ground(rr, H)
             write_profile(tmp / "radial_crater.vtu", x, z, {"height": z})
         if ff is not None:
             ff.write_vtk(tmp, "fem2d")                  # interrupted: the frames up to the last finished step
             if ff_done is not None:
-                x, z = final_surface(ff, H, v["medium.friction"])
+                x, z = final_ground(ff, H)
                 write_profile(tmp / "fem2d_crater.vtu", x, z, {"height": z})
     else:
         notes.append("VTK not written: meshio is not installed (pip install '.[viz]')")

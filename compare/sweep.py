@@ -292,8 +292,8 @@ def _design(vary, design):
 def run_chunk(base_dict, path, models, cells, resolution, keys, items):
     """Run variants [(number, {key: value})] of a base scene; returns rows (dicts) and the wall
     time of each. A module-level function so that process pools and Dask can ship it."""
-    from radial.scene import _validate
-    base = _validate(base_dict, path)
+    from radial.scene import scene_from_dict
+    base = scene_from_dict(base_dict, path)
     rows = []
     for i, var in items:
         s = base.replace(**var)

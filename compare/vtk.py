@@ -12,6 +12,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from radial import equations as eq
+
 from .outputs import atomic_write_text
 
 __all__ = ["write_pvd", "fem_frame_mesh", "write_fem_series", "radial_frame_mesh", "write_radial_series",
@@ -100,16 +102,15 @@ def radial_frame_mesh(theta, state, H, n_radial=8, revolve=0):
     import meshio
     th = np.asarray(theta)
     r1, r2, v0 = state["r1"], state["r2"], state["v0"]
-    S = r1 * r1 + r1 * r2 + r2 * r2
-    Q = S * v0 / 3.0
+    Q = eq.flux(eq.sum_squares(r1, r2), v0)                        # (2.7)
     s = np.linspace(0.0, 1.0, n_radial + 1)
     R = r1[:, None] + (r2 - r1)[:, None] * s[None, :]           # (n, n_radial + 1)
     X = R * np.sin(th)[:, None]
     Z = R * np.cos(th)[:, None] - H
-    vr = Q[:, None] / R ** 2
-    p1 = state.get("p1", 0.0)
-    p2 = state.get("p2", 0.0)
-    pres = p1 + (p2 - p1) * s[None, :] * np.ones_like(R)         # (3.5): linear from p1 to p2
+    vr = eq.field_velocity(Q[:, None] * np.ones_like(R), R)       # (2.7)
+    p1 = float(state.get("p1", 0.0))
+    p2 = float(state.get("p2", 0.0))
+    pres = eq.ray_pressure(p1, p2, s[None, :] * np.ones_like(R))  # (3.5)
     tau_nodes = np.zeros(th.size)
     tau = state["tau0"]
     tau_nodes[1:-1] = 0.5 * (tau[1:] + tau[:-1])

@@ -31,7 +31,8 @@ import math
 import numpy as np
 
 __all__ = ["BallisticResult", "ejection_margin", "flight_distance", "crater_from_margin",
-           "slope_corrected_radius", "heap_from_segments", "heap_from_particles", "ballistic_stage"]
+           "slope_corrected_radius", "heap_from_segments", "heap_from_particles", "ballistic_stage",
+           "final_ground"]
 
 
 def ejection_margin(z, w, g):
@@ -96,6 +97,27 @@ def slope_corrected_radius(H, theta_plus, friction):
     if math.pi / 2 - theta_plus > phi:                 # wall steeper than phi: it slumps
         return H * (tp * tp / math.tan(phi)) ** (1.0 / 3.0), True
     return H * tp, False
+
+
+def final_ground(result, H, n=200):
+    """The ground after the crater forms, (x, z): the cone of radius R_final with its apex at
+    the charge depth or, where the slope correction applied, the slumped cone of the same
+    volume (depth H^3 tan^2(theta+) / R_final^2), then the heap beyond R_final (or flat ground
+    where no heap was computed). result: a result of either model."""
+    Rf = result.crater_radius_final
+    xs_in = np.linspace(0.0, Rf, n // 2) if Rf > 0 else np.zeros(0)
+    if Rf > 0:
+        D = H ** 3 * math.tan(result.theta_plus) ** 2 / Rf ** 2 if result.slope_corrected else H
+        z_in = -D * (1.0 - xs_in / Rf)
+    else:
+        z_in = np.zeros(0)
+    if result.heap_x is not None:
+        out = result.heap_x > Rf
+        xs_out, z_out = result.heap_x[out], result.heap_h[out]
+    else:
+        xs_out = np.linspace(Rf, 3 * max(Rf, H), n // 2)
+        z_out = np.zeros_like(xs_out)
+    return np.concatenate([xs_in, xs_out]), np.concatenate([z_in, z_out])
 
 
 def heap_from_segments(La, Lb, mass, rho1, edges):

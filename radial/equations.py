@@ -22,7 +22,7 @@ __all__ = [
     "volume_factor", "sum_squares", "thickness", "centre_of_mass", "cavity_wall_speed",
     "surface_speed", "flux", "accel_pressure", "shear_rate_and_mean_pressure",
     "tau_limit", "adiabat", "characteristic_speed", "initial_cavity_pressure",
-    "initial_velocity", "initial_volume_factor",
+    "initial_velocity", "initial_volume_factor", "field_velocity", "ray_pressure",
 ]
 
 
@@ -72,6 +72,19 @@ def cavity_wall_speed(r1, S, v0):
 def surface_speed(r2, S, v0):
     """(2.7): v2 = dr2/dt = Q / r2^2."""
     return S * v0 / (3.0 * r2 * r2)
+
+
+@njit(cache=True, error_model="numpy")
+def field_velocity(Q, r):
+    """(2.7): the radial velocity of the medium at radius r of a ray, v_r = Q / r^2."""
+    return Q / (r * r)
+
+
+@njit(cache=True, error_model="numpy")
+def ray_pressure(p1, p2, s):
+    """(3.5): the pressure along a ray, linear from p1 at the cavity (s = 0) to p2 at the ground
+    (s = 1), s = (r - r1) / (r2 - r1); the p0 of (3.8) is its mean over the ray."""
+    return p1 + (p2 - p1) * s
 
 
 @njit(cache=True, error_model="numpy")

@@ -24,6 +24,7 @@ c = k = 0 (tau*0 = 0, so tau0 = 0 and the CFL limit does not apply), no gravity 
 g = 0; histories are summed only when asked for.
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -280,26 +281,50 @@ N_IST = 9
 N_WORK = 12
 
 
+# what run_dome takes, by name (numba passes namedtuples of arrays and of scalars as they are)
+Rays = namedtuple("Rays", "M inv_rho_M ftau gcos dc wm sin_half dtheta_half vol_half")
+Rays.__doc__ = """Per-node arrays of the ray set (radial.rays.RaySet.kernel_arrays): the volume
+factor M of (2.6), 1/(rho M), the flux-form factor ftau of (3.6), g cos theta, the cone
+measures dc, the cone masses wm, sin theta at the half nodes, the node spacings and the volumes
+between neighbouring rays."""
+Params = namedtuple("Params", "p1_0 V1_0 V_fixed gamma p2 rho mu c k H rise_break t_max max_steps cfl motion "
+                              "dt_first visc hyper has_tau has_g want_hist")
+Params.__doc__ = """The scalars of a dome stage: the gas at the start (p1_0, V1_0, the fixed part
+of the cavity V_fixed, gamma), the ambient pressure, the medium (rho, mu, c, k), the depth H, the
+breakdown rise, the guards (t_max, max_steps), the scheme (cfl, motion, the first step,
+visc, hyper) and the switches (has_tau, has_g, want_hist)."""
+Outputs = namedtuple("Outputs", "rise_levels rise_out rise_time time_levels time_out hist final scal")
+Outputs.__doc__ = """Where run_dome writes: the state at the apex rises rise_levels (sorted) into
+rise_out (k, 4, N+1) with their times, at the times time_levels (sorted) into time_out, the
+history rows into hist (cap, N_HIST), the state at the end of the dome stage into final (4, N+1)
+and the scalars of the end into scal (N_END,), named by End."""
+State = namedtuple("State", "r1s r2s vs taus work fs ist")
+State.__doc__ = """The kernel's state between calls: the ping-pong buffers r1s, r2s, vs, taus
+(2, N+1) (row 0 holds the initial state on the first call; taus has tau0 at the half nodes in
+columns 0..N-1), work (N_WORK, N+2), fs (N_FS,) and ist (N_IST,), zeros on the first call."""
+End = namedtuple("End", "t p1 V1 apex_rise apex_velocity steps history_rows rise_profiles held_steps")
+End.__doc__ = "The scalars of the end of the dome stage, as scal holds them."
+N_END = len(End._fields)
+
+
 @njit(cache=True, fastmath=FAST, error_model="numpy")
-def run_dome(r1s, r2s, vs, taus, M, inv_rho_M, ftau, gcos, dc, wm, sin_half, dtheta_half, vol_half,
-             p1_0, V1_0, V_fixed, gamma, p2, rho, mu, c, k, H, rise_break, t_max, max_steps,
-             cfl, motion, dt_first, visc, hyper, has_tau, has_g,
-             rise_levels, rise_out, rise_time, time_levels, time_out,
-             hist, want_hist, final, scal, work, fs, ist, budget):
+def run_dome(rays, par, outs, state, budget):
     """Advance the dome stage from t = 0 towards breakdown, stop, t_max or max_steps, taking
     at most `budget` steps in this call; returns the status code, RUNNING when the budget ran
-    out first (call again with the same arrays to go on: the state lives in them, so a solve
-    in several calls is the same to the bit as one in a single call, and the caller sees
-    Ctrl-C between calls).
-
-    r1s, r2s, vs, taus: (2, N+1) ping-pong buffers (row 0 holds the initial state on the first
-    call); taus has tau0 at half nodes in columns 0..N-1. M, inv_rho_M, ftau, gcos, dc, wm:
-    per node. rise_levels (sorted) / time_levels (sorted): where to copy the state into
-    rise_out / time_out (k, 4, N+1); hist (cap, N_HIST). final (4, N+1) receives the state at
-    the end of the dome stage. scal (9,) receives t_end, p1_end, V1_end, apex rise, apex
-    velocity, steps, history rows, profiles kept by rise, steps with rays held at the floor.
-    work (N_WORK, N+2), fs (N_FS,), ist (N_IST,): the kernel's own state, zeros on the first call.
+    out first (call again with the same arguments to go on: the state lives in them, so a
+    solve in several calls is the same to the bit as one in a single call, and the caller
+    sees Ctrl-C between calls). rays: Rays; par: Params; outs: Outputs; state: State.
     """
+    M, inv_rho_M, ftau, gcos, dc, wm = rays.M, rays.inv_rho_M, rays.ftau, rays.gcos, rays.dc, rays.wm
+    sin_half, dtheta_half, vol_half = rays.sin_half, rays.dtheta_half, rays.vol_half
+    p1_0, V1_0, V_fixed, gamma, p2 = par.p1_0, par.V1_0, par.V_fixed, par.gamma, par.p2
+    rho, mu, c, k, H = par.rho, par.mu, par.c, par.k, par.H
+    rise_break, t_max, max_steps, cfl, motion = par.rise_break, par.t_max, par.max_steps, par.cfl, par.motion
+    dt_first, visc, hyper, has_tau, has_g, want_hist = (par.dt_first, par.visc, par.hyper, par.has_tau, par.has_g,
+                                                        par.want_hist)
+    rise_levels, rise_out, rise_time, time_levels = outs.rise_levels, outs.rise_out, outs.rise_time, outs.time_levels
+    time_out, hist, final, scal = outs.time_out, outs.hist, outs.final, outs.scal
+    r1s, r2s, vs, taus, work, fs, ist = state.r1s, state.r2s, state.vs, state.taus, state.work, state.fs, state.ist
     n = r1s.shape[1]
     N = n - 1
     inv_dth = 1.0 / dtheta_half            # 1 / (theta_{j+1} - theta_j)

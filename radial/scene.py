@@ -19,7 +19,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Scene", "SceneError", "load_scene", "scene_names", "SCHEMA", "shipped_scene_path"]
+__all__ = ["Scene", "SceneError", "load_scene", "scene_from_dict", "scene_names", "SCHEMA", "shipped_scene_path"]
 
 
 class SceneError(ValueError):
@@ -218,6 +218,12 @@ def _unknown_key_message(path: str, dotted: str) -> str:
             [k.dotted for k in SCHEMA if k.name in difflib.get_close_matches(tail, [q.name for q in SCHEMA], n=1)]
     hint = f" Did you mean '{close[0]}'?" if close else ""
     return f"{path}: unknown key '{dotted}'.{hint} Allowed keys are listed in docs/scene-format.md."
+
+
+def scene_from_dict(raw: dict, path: str = "<memory>") -> Scene:
+    """A validated Scene from the nested dict of a scene file (as tomllib reads it, or as
+    Scene.to_dict gives it); path names it in messages. Raises SceneError."""
+    return _validate(raw, path)
 
 
 def _validate(raw: dict, path: str) -> Scene:

@@ -433,10 +433,10 @@ def test_sweep_out_on_a_file(tmp_path, monkeypatch, capsys):
 def test_scene_toml_parses_back_to_the_same_scene(tmp_path, monkeypatch, capsys, title):
     import tomllib
     import radial
-    from radial.scene import _validate
+    from radial.scene import scene_from_dict
     s = radial.load_scene("schooner").replace(title=title)
     s.source["scene"] = title + " (source)"
-    back = _validate(tomllib.loads(s.to_toml()), "back")
+    back = scene_from_dict(tomllib.loads(s.to_toml()), "back")
     assert back.values == s.values and back.source == s.source
     # through the command line: the written scene.toml loads as a scene of its own
     p = tmp_path / "t.toml"
