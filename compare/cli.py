@@ -19,14 +19,10 @@ import radial
 from radial.scene import SceneError, load_scene, scene_names
 
 from .errors import UsageError
+from .names import DEFAULT_RESOLUTION, MODELS, RADIAL_CELLS, RESOLUTIONS
 from .outputs import OutputError
 from .sweep import SpecError
 
-RESOLUTIONS = ("coarse", "medium", "fine")
-# the default fem2d preset of `compare run`: within about 1% of fine in crater radius and
-# breakdown time, and a few minutes for a scene (docs/verification.md, "dome stage")
-DEFAULT_RESOLUTION = "medium"
-MODELS = ("radial", "fem2d")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -74,6 +70,7 @@ def _int_in(option, low, high):
 _cells = _int_in("--cells", *radial.VERIFIED_CELLS)      # the verified range (docs/limits.md, "Resolution")
 _revolve = _int_in("--revolve", 0, 360)
 _workers = _int_in("--workers", 1, 1024)
+_timing = _int_in("--timing", 1, 1000)
 
 
 def _choice(options):
@@ -96,18 +93,20 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run a scene with both models (or --only one) and write the outputs")
     r.add_argument("scene", help="a shipped scene's name (see `compare list`) or a path to a TOML file")
     r.add_argument("--only", type=_choice(MODELS), help="run only this model")
-    r.add_argument("--resolution", type=_choice(RESOLUTIONS), default=None,
+    r.add_argument("--resolution", type=_choice(RESOLUTIONS), default=DEFAULT_RESOLUTION,
                    help=f"fem2d mesh preset (default: {DEFAULT_RESOLUTION})")
     r.add_argument("--cells", type=_cells, default=200, help="radial model: cells in theta (default 200)")
     r.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>/)")
     r.add_argument("--force", action="store_true", help="replace an output folder of another compare command (never a folder with files compare did not write)")
+    r.add_argument("--timing", type=_timing, default=1, metavar="N",
+                   help="time the radial model over N plain solves (the median; default 1)")
     r.add_argument("--revolve", type=_revolve, default=0,
                    help="write the radial model's VTK revolved into 3D with this many sectors (default 0: planar)")
     c = sub.add_parser("convergence", help="speed against error: the radial model at 25 to 800 cells and fem2d at "
                        "its presets, against the finest fem2d run")
     c.add_argument("scene", help="a shipped scene's name or a path to a TOML file")
-    c.add_argument("--cells", type=_list_of(_cells, "--cells"), default=(25, 50, 100, 200, 400, 800),
-                   help="radial resolutions, comma-separated (default 25,50,100,200,400,800)")
+    c.add_argument("--cells", type=_list_of(_cells, "--cells"), default=RADIAL_CELLS,
+                   help=f"radial resolutions, comma-separated (default {','.join(map(str, RADIAL_CELLS))})")
     c.add_argument("--resolutions", type=_list_of(_choice(RESOLUTIONS), "--resolutions"),
                    default=RESOLUTIONS, help="fem2d presets, comma-separated, coarse to fine (default all three; "
                    "fine takes about an hour); 'none' for the radial model only")
@@ -152,11 +151,7 @@ def _list_of(item, option):
 
 def cmd_convergence(args) -> int:
     from .convergence import run_convergence
-    from .run import fem2d_available
     scene = load_scene(args.scene)
-    if args.resolutions and not fem2d_available():
-        raise UsageError("compare convergence: the finite-element reference needs scipy, scikit-fem and meshio "
-                         "(pip install the project again); use --resolutions none without them")
     order = {r: i for i, r in enumerate(RESOLUTIONS)}
     out = args.out if args.out is not None else Path("runs") / scene.name / "convergence"
     run_convergence(scene, out, cells=tuple(sorted(set(args.cells))),
@@ -177,8 +172,8 @@ def cmd_run(args) -> int:
     from .run import run_scene
     scene = load_scene(args.scene)
     out = args.out if args.out is not None else Path("runs") / scene.name
-    run_scene(scene, out=out, only=args.only, cells=args.cells,
-              resolution=args.resolution or DEFAULT_RESOLUTION, revolve=args.revolve, force=args.force)
+    run_scene(scene, out=out, only=args.only, cells=args.cells, resolution=args.resolution, revolve=args.revolve,
+              force=args.force, timing=args.timing)
     return 0
 
 

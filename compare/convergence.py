@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import math
-import time as _time
 from pathlib import Path
 
 import numpy as np
@@ -25,10 +24,10 @@ import numpy as np
 import radial
 
 from .match import profile_difference
+from .names import RADIAL_CELLS, RESOLUTIONS
 from .outputs import OutputError, atomic_write_text
+from .timing import median_wall
 
-RADIAL_CELLS = (25, 50, 100, 200, 400, 800)
-PRESETS = ("coarse", "medium", "fine")
 RISES = ("H/6", "H/3", "H/2")
 
 
@@ -49,16 +48,13 @@ def _entry(model, level, res, wall):
 
 
 def radial_entry(scene, cells, repeats=5):
-    """The radial model at `cells`: the median wall time of `repeats` plain solves (outputs aside),
-    profiles from one more solve that keeps them."""
+    """The radial model at `cells`: the median wall time of `repeats` plain solves (outputs aside,
+    after one untimed solve that loads the compiled kernel), profiles from one more solve that
+    keeps them."""
     radial.solve(scene, cells=cells)                         # compiled kernel loaded
-    walls = []
-    for _ in range(repeats):
-        t0 = _time.perf_counter()
-        radial.solve(scene, cells=cells)
-        walls.append(_time.perf_counter() - t0)
+    wall = median_wall(lambda: radial.solve(scene, cells=cells), repeats)
     res = radial.solve(scene, cells=cells, profiles=True)
-    return _entry("radial", f"{cells} cells", res, float(np.median(walls)))
+    return _entry("radial", f"{cells} cells", res, wall)
 
 
 def fem_entry(scene, preset, folder, reuse=False, echo=print):
@@ -208,7 +204,7 @@ def figure(scene, entries, path):
     return save(fig, path)
 
 
-def run_convergence(scene, out: Path, cells=RADIAL_CELLS, presets=PRESETS, reuse=False, echo=print, force=False):
+def run_convergence(scene, out: Path, cells=RADIAL_CELLS, presets=RESOLUTIONS, reuse=False, echo=print, force=False):
     """Speed against error into the folder out (the policy of compare.outputs: new, empty or an
     earlier `compare convergence` output; force: or another compare command's)."""
     from .outputs import InPlace

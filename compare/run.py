@@ -1,6 +1,10 @@
 """`compare run`: both models on one scene, matched one to one; metrics.json (the contract),
 report.md with its figures, VTK series for ParaView and the resolved scene.
 
+The run is three steps: compute (the radial model first, whose breakdown time sets the common
+output times, then fem2d), metrics (metrics.json's dict, the comparison and the notes), write
+(figures, VTK, metrics.json, report.md, scene.toml into the staged folder).
+
 Everything is written into a fresh folder beside the output folder and moved into place when
 the run is complete, so a failed run never leaves a half-written output folder (the previous
 one, if any, stays as it was). Ctrl-C (or SIGTERM) during the finite-element run keeps what was
@@ -11,10 +15,9 @@ interrupt while writing leaves nothing.
 """
 from __future__ import annotations
 
-import math
+import dataclasses
 import platform
 import sys
-import time as _time
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +26,8 @@ import radial
 from radial.ballistics import final_ground
 
 from .errors import UsageError
+from .names import DEFAULT_RESOLUTION, MODELS
+from .timing import median_wall
 from .outputs import atomic_write_text, write_json
 
 N_FRAMES = 12
@@ -45,36 +50,24 @@ def _have(module: str) -> bool:
         return False
 
 
-def fem2d_available() -> bool:
-    """fem2d needs the extra `fem` (scikit-fem, scipy, meshio)."""
-    try:
-        import fem2d
-    except ImportError:
-        return False
-    return callable(getattr(fem2d, "solve", None))
-
-
-def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=print, revolve=0,
-              force=False) -> dict:
+def run_scene(scene, out: Path, only=None, cells=200, resolution=DEFAULT_RESOLUTION, echo=print, revolve=0,
+              force=False, timing=1) -> dict:
     """Run the models on a scene, print the summaries, write the outputs; returns metrics.
 
+    only: "radial" or "fem2d" (default both); resolution: fem2d's preset; timing: plain radial
+    solves timed for its wall time (the median; 1 by default, after an untimed first solve).
     The output folder follows the policy of compare.outputs: it must be new, empty or an
     earlier `compare run` output (force: or another compare command's)."""
     from .outputs import Staged, os_errors, signals_held
-    want_radial = only in (None, "radial")
-    want_fem = only in (None, "fem2d")
-    if want_fem and not fem2d_available():
-        if only == "fem2d":
-            raise UsageError("compare run --only fem2d: the finite-element reference needs scipy, scikit-fem and meshio "
-                             "(pip install the project again); use --only radial without them")
-        echo("note: the finite-element reference's packages (scipy, scikit-fem, meshio) are missing: "
-             "running the radial model only")
-        want_fem = False
+    if only not in (None,) + MODELS:
+        raise UsageError(f"compare run --only {only!r}: it must be one of {', '.join(MODELS)}")
     staged = Staged(out, "run", force=force)           # refuses a folder that is not ours, before any work
     shown = staged.shown
     try:
         with os_errors(shown, "; the previous outputs are unchanged" if staged.out.exists() else "; nothing was written"):
-            metrics = _run(scene, staged.tmp, want_radial, want_fem, cells, resolution, echo, revolve)
+            run = compute(scene, only, cells, resolution, echo, timing)
+            metrics = make_metrics(scene, run)
+            write_outputs(staged.tmp, scene, run, metrics, revolve, echo)
             where = staged.commit(complete=metrics["complete"], echo=echo)
     except BaseException as e:
         with signals_held():                           # a second Ctrl-C does not cut the clean-up short
@@ -95,135 +88,173 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution="coarse", echo=
     return metrics
 
 
-def _run(scene, tmp, want_radial, want_fem, cells, resolution, echo, revolve):
-    from . import figures as figs
-    from .match import compare_results, empirical_ejecta, glasstone_radius, heap_at
-    from .report import render
-    from .vtk import write_profile, write_radial_series
-    v = scene.values
-    H = v["charge.depth"]
-    metrics = {"scene": scene.name}
-    results = {}
-    notes = []
-    # the radial model first (fast): its breakdown time sets the common output times
-    radial.solve(scene, cells=cells)                     # loads the compiled kernel
-    probes = [radial.solve(scene, cells=cells) for _ in range(5)]
-    probe = sorted(probes, key=lambda r: r.wall_time)[2]  # the median wall time of five plain solves
+@dataclasses.dataclass
+class Run:
+    """What `compare run` computed: each model's result, the notes, and whether fem2d was
+    interrupted (then its result holds the frames up to the last finished step)."""
+
+    results: dict
+    notes: list
+    interrupted: str | None = None
+    pairs: list = dataclasses.field(default_factory=list)     # matched profiles (compare.match)
+
+    @property
+    def fem_done(self):
+        """fem2d's result if it finished (an interrupted run has no crater, heap or comparison)."""
+        return None if self.interrupted else self.results.get("fem2d")
+
+
+def compute(scene, only, cells, resolution, echo=print, timing=1) -> Run:
+    """Solve the models. The radial model first: its breakdown time sets the output times
+    (profiles at 1/4, 1/2, 3/4 of it; frames over [0, tb] and, for fem2d, [0, 1.5 tb])."""
+    values = scene.values
+    probe = radial.solve(scene, cells=cells)             # also loads the compiled kernel
     tb = probe.breakdown_time
     profile_times = [round(f * tb, 12) for f in (0.25, 0.5, 0.75)]
-    frame_times = list(np.linspace(0.0, tb, N_FRAMES))
-    if want_radial:
-        t0 = _time.perf_counter()
+    run = Run(results={}, notes=[])
+    if only in (None, "radial"):
+        wall = median_wall(lambda: radial.solve(scene, cells=cells), timing)
         r = radial.solve(scene, cells=cells, history=True, profiles=True, profile_times=profile_times,
-                         frame_times=frame_times, heap=True)
-        r.wall_time = probe.wall_time            # the speed of the plain solve (median of 5), outputs aside
+                         frame_times=list(np.linspace(0.0, tb, N_FRAMES)), heap=True)
+        r.wall_time = wall                    # the speed of the plain solve, outputs aside
         echo(r.summary())
-        metrics["radial"] = r.metrics()
-        results["radial"] = r
-        if r.state is not None and (not r.frames or r.frames[-1][0] < r.breakdown_time * (1 - 1e-9)):
+        if not r.frames or r.frames[-1][0] < r.breakdown_time * (1 - 1e-9):
             st = r.state                                 # the medium at the end of the dome stage
             r.frames.append((r.breakdown_time, {k: st[k].copy() for k in ("r1", "r2", "v0", "tau0")}))
         for t, st in r.frames:
             st["p1"] = float(np.interp(t, r.history["time"], r.history["cavity_pressure"]))
-            st["p2"] = v["ambient.pressure"]
-    interrupted = None
-    if want_fem:
+            st["p2"] = values["ambient.pressure"]
+        run.results["radial"] = r
+    if only in (None, "fem2d"):
         import fem2d
         try:
             f = fem2d.solve(scene, resolution=resolution, profile_times=profile_times,
                             frame_times=list(np.linspace(0.0, 1.5 * tb, N_FRAMES)))
         except fem2d.Interrupted as e:          # keep what was computed, marked incomplete
             f = e.result
-            interrupted = f"fem2d stopped at t = {f.breakdown_time:.6g} s after {f.steps} steps"
-            echo(f"interrupted: {interrupted}; writing what was computed")
+            run.interrupted = f"fem2d stopped at t = {f.breakdown_time:.6g} s after {f.steps} steps"
+            echo(f"interrupted: {run.interrupted}; writing what was computed")
         echo(f.summary())
-        metrics["fem2d"] = f.metrics()
-        results["fem2d"] = f
-        notes += [f"fem2d: {n}" for n in f.notes]
-    if want_radial:
-        notes += [f"radial: {n}" for n in results["radial"].notes]
-    obs = v["observed.crater_radius"]
+        run.results["fem2d"] = f
+        run.notes += [f"fem2d: {n}" for n in f.notes]
+    if "radial" in run.results:
+        run.notes += [f"radial: {n}" for n in run.results["radial"].notes]
+    if run.interrupted:
+        run.notes.insert(0, f"INCOMPLETE: interrupted ({run.interrupted}); no fem2d crater, heap or comparison")
+    return run
+
+
+def make_metrics(scene, run: Run) -> dict:
+    """metrics.json: each model's block, the observations, the comparison (between the models,
+    with the observed crater, Glasstone's curve and the empirical heap), provenance."""
+    from .match import compare_results, empirical_ejecta, glasstone_radius, heap_at
+    values = scene.values
+    H = values["charge.depth"]
+    metrics = {"scene": scene.name}
+    for name, res in run.results.items():
+        metrics[name] = res.metrics()
+    obs = values["observed.crater_radius"]
     if obs is not None:
-        metrics["observed"] = {k.split(".", 1)[1]: v[k] for k in v if k.startswith("observed.") and v[k] is not None}
+        metrics["observed"] = {k.split(".", 1)[1]: values[k] for k in values
+                               if k.startswith("observed.") and values[k] is not None}
     comp = {}
-    pairs = []
+    done = {name: res for name, res in run.results.items() if not (name == "fem2d" and run.interrupted)}
     for name in ("radial", "fem2d"):
-        if name in metrics and obs and not (name == "fem2d" and interrupted):
+        if name in done and obs:
             comp[f"{name}_vs_observed_rel_diff"] = metrics[name]["crater_radius_final"] / obs - 1.0
-    curve = v.get("medium.glasstone_curve")
-    gl = glasstone_radius(curve, v["charge.energy"], H) if curve else None
+    curve = values.get("medium.glasstone_curve")
+    gl = glasstone_radius(curve, values["charge.energy"], H) if curve else None
     if gl is not None:
         comp["glasstone_radius"] = gl
-    if interrupted:
-        notes.insert(0, f"INCOMPLETE: interrupted ({interrupted}); no fem2d crater, heap or comparison")
-    if "radial" in results and "fem2d" in results and not interrupted:
-        c, pairs = compare_results(results["radial"], results["fem2d"], scene)
+    if "radial" in done and "fem2d" in done:
+        c, run.pairs = compare_results(done["radial"], done["fem2d"], scene)
         comp.update(c)
     # the heap at twice the crater radius against the empirical ejecta law (where the scene
     # has an observed crater radius and depth)
-    D_obs = v["observed.crater_depth"]
+    D_obs = values["observed.crater_depth"]
     if obs and D_obs:
         comp["empirical_heap_at_2R"] = float(empirical_ejecta(2 * obs, obs, D_obs))
-        for name, res in results.items():
-            if name == "fem2d" and interrupted:
-                continue
+        for name, res in done.items():
             comp[f"{name}_heap_at_2R"] = heap_at(res, 2 * obs, 0.2 * obs)
     if comp:
         metrics["comparison"] = comp
-    metrics["complete"] = interrupted is None
-    if interrupted:
-        metrics["interrupted"] = interrupted
+    metrics["complete"] = run.interrupted is None
+    if run.interrupted:
+        metrics["interrupted"] = run.interrupted
     metrics["code_version"] = code_version()
     metrics["scene_file"] = scene.path
     metrics["resolved_scene"] = scene.to_dict()
-    # -- figures ---------------------------------------------------------------------------
-    rr, ff = results.get("radial"), results.get("fem2d")
-    ff_done = None if interrupted else ff        # an unfinished fem2d run has no crater or heap
-    title = f"{scene.name}: {scene.title}"
-    fig = {}
+    return metrics
+
+
+def write_outputs(folder: Path, scene, run: Run, metrics, revolve=0, echo=print):
+    """Figures, VTK, metrics.json, report.md and scene.toml into folder (the staged one)."""
+    from .report import render
+    notes = list(run.notes)
     if _have("matplotlib"):
-        if pairs:
-            fig["profiles"] = (figs.profiles(pairs, H, tmp / "profiles.png", title).name,
-                               "Dome profiles of both models at apex rises H/6, H/3, H/2 over the initial ground")
-        fig["histories"] = (figs.histories(rr, ff, H, tmp / "histories.png", title).name,
-                            "Apex rise and apex velocity against time")
-        fig["pressure"] = (figs.pressure(rr, ff, tmp / "pressure.png", title).name, "Cavity pressure against time")
-        bars = []
-        for res, col, name in ((rr, figs.RAD, "radial"), (ff_done, figs.FEM, "fem2d")):
-            if res is not None:
-                bars += [(f"{name} R+", res.crater_radius, col), (f"{name} final", res.crater_radius_final, col)]
-        if obs:
-            bars.append(("observed", obs, figs.OBS))
-        if gl is not None:
-            bars.append((f"Glasstone ({curve})", gl, "#7f7f7f"))
-        fig["craters"] = (figs.craters(bars, tmp / "craters.png", title).name, "Crater radii")
-        D_ref = v["observed.crater_depth"]
-        fig["heap"] = (figs.heap(rr, ff_done, obs or (rr or ff).crater_radius_final, D_ref, tmp / "heap.png", title).name,
-                       "Ejecta heap thickness against distance, with the empirical law 0.9 D (R/r)^3.86 beyond 1.8 R "
-                       "(observed R and D where the scene has them)")
-        if ff_done is not None and ff.breakdown_fields is not None:
-            p, how = figs.fem_field(ff, tmp / "fem2d_breakdown.png", f"{scene.name}: fem2d at breakdown", H)
-            fig["fem_field"] = (p.name, f"The finite-element medium at breakdown, coloured by the accumulated plastic "
-                                        f"shear strain on a log scale ({how})")
+        fig = _figures(folder, scene, run, metrics)
     else:
+        fig = {}
         notes.append("figures not drawn: matplotlib is not installed (pip install '.[viz]')")
         echo(f"note: {notes[-1]}")
-    # -- VTK -------------------------------------------------------------------------------
     if _have("meshio"):
-        if rr is not None:
-            write_radial_series(rr.theta, rr.frames, H, tmp, "radial", revolve=revolve)
-            x, z = final_ground(rr, H)
-            write_profile(tmp / "radial_crater.vtu", x, z, {"height": z})
-        if ff is not None:
-            ff.write_vtk(tmp, "fem2d")                  # interrupted: the frames up to the last finished step
-            if ff_done is not None:
-                x, z = final_ground(ff, H)
-                write_profile(tmp / "fem2d_crater.vtu", x, z, {"height": z})
+        _vtk(folder, scene, run, revolve)
     else:
         notes.append("VTK not written: meshio is not installed (pip install '.[viz]')")
         echo(f"note: {notes[-1]}")
-    # -- metrics, report, scene ----------------------------------------------------------------
-    write_json(tmp / "metrics.json", metrics)
-    atomic_write_text(tmp / "report.md", render(metrics, fig, notes))
-    atomic_write_text(tmp / "scene.toml", f"# resolved scene, ejecta {radial.__version__}\n" + scene.to_toml())
-    return metrics
+    write_json(folder / "metrics.json", metrics)
+    atomic_write_text(folder / "report.md", render(metrics, fig, notes))
+    atomic_write_text(folder / "scene.toml", f"# resolved scene, ejecta {radial.__version__}\n" + scene.to_toml())
+
+
+def _figures(folder, scene, run, metrics) -> dict:
+    """The report's figures: {key: (file name, caption)}."""
+    from . import figures as figs
+    values = scene.values
+    H = values["charge.depth"]
+    rr, ff, ff_done = run.results.get("radial"), run.results.get("fem2d"), run.fem_done
+    obs = values["observed.crater_radius"]
+    title = f"{scene.name}: {scene.title}"
+    fig = {}
+    if run.pairs:
+        fig["profiles"] = (figs.profiles(run.pairs, H, folder / "profiles.png", title).name,
+                           "Dome profiles of both models at apex rises H/6, H/3, H/2 over the initial ground")
+    fig["histories"] = (figs.histories(rr, ff, H, folder / "histories.png", title).name,
+                        "Apex rise and apex velocity against time")
+    fig["pressure"] = (figs.pressure(rr, ff, folder / "pressure.png", title).name, "Cavity pressure against time")
+    bars = []
+    for res, col, name in ((rr, figs.RAD, "radial"), (ff_done, figs.FEM, "fem2d")):
+        if res is not None:
+            bars += [(f"{name} R+", res.crater_radius, col), (f"{name} final", res.crater_radius_final, col)]
+    if obs:
+        bars.append(("observed", obs, figs.OBS))
+    gl = metrics.get("comparison", {}).get("glasstone_radius")
+    if gl is not None:
+        bars.append((f"Glasstone ({values['medium.glasstone_curve']})", gl, "#7f7f7f"))
+    fig["craters"] = (figs.craters(bars, folder / "craters.png", title).name, "Crater radii")
+    fig["heap"] = (figs.heap(rr, ff_done, obs or (rr or ff).crater_radius_final, values["observed.crater_depth"],
+                             folder / "heap.png", title).name,
+                   "Ejecta heap thickness against distance, with the empirical law 0.9 D (R/r)^3.86 beyond 1.8 R "
+                   "(observed R and D where the scene has them)")
+    if ff_done is not None and ff.breakdown_fields is not None:
+        p, how = figs.fem_field(ff, folder / "fem2d_breakdown.png", f"{scene.name}: fem2d at breakdown", H)
+        fig["fem_field"] = (p.name, f"The finite-element medium at breakdown, coloured by the accumulated plastic "
+                                    f"shear strain on a log scale ({how})")
+    return fig
+
+
+def _vtk(folder, scene, run, revolve):
+    """The radial frames (revolved into 3D if asked), fem2d's frames (an interrupted run: up
+    to the last finished step) and the final ground of each finished model."""
+    from .vtk import write_fem_result, write_profile, write_radial_series
+    H = scene["charge.depth"]
+    rr, ff = run.results.get("radial"), run.results.get("fem2d")
+    if rr is not None:
+        write_radial_series(rr.theta, rr.frames, H, folder, "radial", revolve=revolve)
+        x, z = final_ground(rr, H)
+        write_profile(folder / "radial_crater.vtu", x, z, {"height": z})
+    if ff is not None:
+        write_fem_result(ff, folder, "fem2d")
+        if run.fem_done is not None:
+            x, z = final_ground(ff, H)
+            write_profile(folder / "fem2d_crater.vtu", x, z, {"height": z})

@@ -41,12 +41,14 @@ from pathlib import Path
 import numpy as np
 
 import radial
+from radial.problem import OUTCOMES
 from radial.scene import SCHEMA, SceneError, load_scene
+
+from .names import MODELS, RESOLUTIONS
 
 
 __all__ = ["SweepSpec", "load_spec", "run_sweep", "OUTPUTS", "SpecError"]
 
-MODELS = ("radial", "fem2d")
 # the columns of each model in results.csv (prefixed by the model's name)
 OUTPUTS = ("outcome", "crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity", "apex_rise",
            "theta_plus_deg")
@@ -156,9 +158,8 @@ def load_spec(path) -> SweepSpec:
         raise SpecError(f"{where}: key 'cells' = {cells!r}: it must be an integer from {lo} to {hi} (the range whose "
                         "answers are verified: docs/limits.md, 'Resolution')")
     resolution = raw.get("resolution", "coarse")
-    from fem2d.dome import PRESETS
-    if resolution not in PRESETS:
-        raise SpecError(f"{where}: key 'resolution' = {resolution!r}: it must be one of {', '.join(PRESETS)}")
+    if resolution not in RESOLUTIONS:
+        raise SpecError(f"{where}: key 'resolution' = {resolution!r}: it must be one of {', '.join(RESOLUTIONS)}")
     vary = {}
     for key, val in (raw.get("vary") or {}).items():
         vary[key] = _range(where, key, val)
@@ -412,7 +413,7 @@ def _parse_row(fields, cols, spec):
     return row
 
 
-_WORDS = set(radial.OUTCOMES) | {"interrupted"}
+_WORDS = set(OUTCOMES)
 
 
 class _Progress:

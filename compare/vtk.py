@@ -16,8 +16,8 @@ from radial import equations as eq
 
 from .outputs import atomic_write_text
 
-__all__ = ["write_pvd", "fem_frame_mesh", "write_fem_series", "radial_frame_mesh", "write_radial_series",
-           "write_profile"]
+__all__ = ["write_pvd", "fem_frame_mesh", "write_fem_series", "write_fem_result", "radial_frame_mesh",
+           "write_radial_series", "write_profile"]
 
 
 def write_pvd(path, entries, comment=""):
@@ -92,6 +92,16 @@ def write_fem_series(frames, folder, stem="fem2d"):
     if not entries:
         write_pvd(folder / f"{stem}.pvd", entries, "fem2d frames")
     return folder / f"{stem}.pvd"
+
+
+def write_fem_result(result, folder, stem="fem2d"):
+    """A fem2d result's frames (the asked frame_times, then the state at breakdown) as
+    folder/stem_NNNN.vtu with velocity, pressure, sqrt(J2), plastic strain, the yielding flag
+    and the initial position, and folder/stem.pvd with their times; returns the .pvd. An
+    interrupted run has the frames up to its last finished step."""
+    frames = list(result.frames) + ([result.breakdown_fields] if result.breakdown_fields is not None else [])
+    frames.sort(key=lambda fr: fr["time"])
+    return write_fem_series(frames, folder, stem)
 
 
 def radial_frame_mesh(theta, state, H, n_radial=8, revolve=0):

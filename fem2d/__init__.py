@@ -12,7 +12,25 @@ benchmarks against known answers (python -m fem2d.verify).
     r = fem2d.solve("sand-404", resolution="coarse")
     r.outcome, r.crater_radius, r.breakdown_time, r.volume_drift, r.dofs
 """
-from .dome import OUTCOMES, PRESETS, FemResult, Interrupted, solve
-from .stepper import Material, Setup, Simulation, StepFailed
+from .presets import PRESETS
+
+# the solver's names are imported when first used, so that `fem2d.presets` (which the command
+# line reads for its choices) does not load scikit-fem and scipy
+_LAZY = {"solve": ".dome", "FemResult": ".dome", "Interrupted": ".dome", "OUTCOMES": ".dome",
+         "Material": ".stepper", "Setup": ".stepper", "Simulation": ".stepper", "StepFailed": ".stepper"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'fem2d' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = ["solve", "PRESETS", "FemResult", "Interrupted", "OUTCOMES", "Material", "Setup", "Simulation", "StepFailed"]
