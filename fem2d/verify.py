@@ -108,8 +108,13 @@ def shell(resolution="fast"):
                     resolution, _dofs(sim), time.perf_counter() - t0, "incompressible Lame shell")]
 
 
+SHELL_MESHES = {"fast": (12, 24), "medium": (24, 48), "fine": (48, 96)}
+
+
 def _shell(resolution):
-    return {"fast": (12, 24), "fine": (48, 96), "medium": (24, 48)}[resolution]
+    """The annulus mesh (n_r, n_theta) of the cavity benchmarks: a named resolution, or the
+    pair itself (benchmarks/fem2d_plastic_series.py refines through it)."""
+    return tuple(resolution) if isinstance(resolution, (tuple, list)) else SHELL_MESHES[resolution]
 
 
 def hill(resolution="fast", nsteps=10):
