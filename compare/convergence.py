@@ -103,8 +103,9 @@ def write_steps(path, history):
 
 def profile_error(a, b, H):
     """Largest of the max differences / H over the matched rises of two entries (None if none match)."""
-    pb = {p["label"]: _P(p) for p in b["profiles"]}
-    d = [profile_difference(_P(p), pb[p["label"]], H)["max_over_H"] for p in a["profiles"] if p["label"] in pb]
+    by_label = {p["label"]: _P(p) for p in b["profiles"]}
+    d = [profile_difference(_P(p), by_label[p["label"]], H)["max_over_H"] for p in a["profiles"]
+         if p["label"] in by_label]
     return max(d) if d else None
 
 
