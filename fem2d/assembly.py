@@ -20,7 +20,8 @@ INTORDER = 4
 
 
 class Space:
-    """Bases and quadrature data of one geometry (an isoparametric MeshTri2)."""
+    """Bases and quadrature data of one geometry (an isoparametric MeshTri2): `ub` the P2 vector
+    basis of the displacement increment and the velocity, `pb` the P1 basis of the pressure."""
 
     def __init__(self, mesh, intorder=INTORDER):
         self.mesh = mesh
@@ -103,13 +104,19 @@ class Space:
 
 
 class Pattern:
-    """Sparsity pattern of the reduced system [[Kuu, Kup, kuc], [Kpu, 0, 0], [kcu, 0, kcc]]."""
+    """Sparsity pattern of the reduced system [[Kuu, Kup, kuc], [Kpu, 0, 0], [kcu, 0, kcc]] of a
+    mesh topology, and the loaded boundaries whose blocks it holds: `names` the pressure loads
+    and, with a gas, the cavity (in the order of their Hessian blocks), `pieces` their oriented
+    P2 facet dofs {name: (rdofs (3, nf), zdofs (3, nf))} (boundary_pieces), `cavity` the name
+    of the gas's boundary (None without a gas: then no p1 unknown)."""
 
-    def __init__(self, space, fixed_u, cavity_facets=None, loaded_facets=(), gas=False):
-        ub, pb = space.ub, space.pb
-        self.Nu, self.Np = ub.N, pb.N
-        self.gas = gas
-        self.N = self.Nu + self.Np + (1 if gas else 0)
+    def __init__(self, space, fixed_u, pieces=None, names=(), cavity=None):
+        self.pieces = dict(pieces) if pieces else {}
+        self.names = list(names)
+        self.cavity = cavity
+        self.gas = cavity is not None
+        self.Nu, self.Np = space.ub.N, space.pb.N
+        self.N = self.Nu + self.Np + (1 if self.gas else 0)
         free = np.ones(self.N, bool)
         free[fixed_u] = False
         self.free = free
@@ -122,21 +129,18 @@ class Pattern:
             (np.broadcast_to(ed[:, None, :], (12, 3, ed.shape[1])), np.broadcast_to(pd[None, :, :], (12, 3, ed.shape[1]))),
             (np.broadcast_to(pd[:, None, :], (3, 12, ed.shape[1])), np.broadcast_to(ed[None, :, :], (3, 12, ed.shape[1]))),
         ]
-        self.sizes = []
-        self.facet_dofs = []
-        for rd, zd in loaded_facets:                 # Hessian blocks of pressure loads: (6, 6, nf)
+        for name in self.names:                      # Hessian blocks of pressure loads: (6, 6, nf)
+            rd, zd = self.pieces[name]
             d = np.concatenate([rd, zd])             # (6, nf)
             blocks.append((np.broadcast_to(d[:, None, :], (6, 6, d.shape[1])),
                            np.broadcast_to(d[None, :, :], (6, 6, d.shape[1]))))
-            self.facet_dofs.append(d)
-        if gas:
-            rd, zd = cavity_facets
+        if self.gas:
+            rd, zd = self.pieces[cavity]
             d = np.concatenate([rd, zd]).ravel()
             c = np.full_like(d, self.N - 1)
             blocks += [(d, c), (c, d), (np.array([self.N - 1]), np.array([self.N - 1]))]
         rows = np.concatenate([b[0].ravel() for b in blocks])
         cols = np.concatenate([b[1].ravel() for b in blocks])
-        self.sizes = [b[0].size for b in blocks]
         rr, cc = self.red[rows], self.red[cols]
         keep = (rr >= 0) & (cc >= 0)
         self.keep = keep

@@ -4,19 +4,28 @@ Updated Lagrangian: each step starts on the current (isoparametric P2) geometry 
 for the displacement increment du, the pressure p and, with a cavity gas, its pressure p1, so
 that at the end of the step
 
-    int P(du, p) : grad_n w r dA + int rho a . w r dA + int rho g w_z r dA
-        - sum over loaded boundaries p_b dW_b/du . w = 0          (momentum, for all w)
+    M (du - dt v_n) / (theta dt^2) + theta r(du) + (1 - theta) r_n + f_p(du, p) = 0
+                                                                   (momentum, for all w)
     int q (J(du) - 1) r dA = 0                                     (incompressibility, all q)
     p1 = p1(0) (V1(0) / V1(du))^gamma                              (cavity gas, (3.9))
 
-with P = J sigma F^-T the first Piola stress on x_n, sigma from the material update
-(fem2d.material), W_b the volume functionals of the loaded boundaries (fem2d.boundary:
-follower loads on the end-of-step geometry) and a = a_{n+1} from Newmark's rule
-(gamma_N = 1/2 + alpha, beta_N = (1/2 + alpha)^2 / 4; alpha = 0 is the trapezoidal rule, which
-conserves energy; alpha > 0 damps high frequencies). Newton's method with the consistent
-tangent (the rotation of the stored stress left out of it) and a backtracking line search;
-the mesh moves by du at every P2 node once the step has converged. The incremental
-J - 1 = 0 tested with the constant keeps the medium's volume to the Newton tolerance.
+with r(du) = int P_s(du) : grad_n w r dA + int rho g w_z r dA - sum over loaded boundaries
+p_b dW_b/du . w the force of the stress deviator, gravity and the loads, r_n its value at the
+start of the step, f_p(du, p) = int P_p(du, p) : grad_n w r dA the force of the pressure (the
+incompressibility's multiplier, taken once in the step), M the consistent mass (weight rho r);
+P_s = J s F^-T and P_p = -J p F^-T are first Piola stresses on x_n, the deviator s from the
+material update (fem2d.material), W_b the volume functionals of the loaded boundaries
+(fem2d.boundary: follower loads on the end-of-step geometry). The theta-scheme:
+theta = 1/2 + damping, v_{n+1} = (du / dt - (1 - theta) v_n) / theta and a_{n+1} = (v_{n+1} -
+v_n) / dt; theta = 1/2 is the trapezoidal rule, which conserves energy, theta > 1/2 damps
+high frequencies. A static setup solves r(du) + f_p(du, p) = 0 (a load step).
+
+A step (Simulation.step): Newton's method from the predictor dt v_n + dt^2 a_n / 2 with the
+consistent tangent (the rotation of the stored stress left out of it), a kept factorisation
+and a backtracking line search (_newton); once it has converged, the mesh moves by du at every
+P2 node and the new state is checked for inverted elements (_accept); the energies of the step
+are accumulated for the budget (_budget). The incremental J - 1 = 0 tested with the constant
+keeps the medium's volume to the Newton tolerance.
 
 All extensive quantities (forces, volumes, energies) are per radian of azimuth: multiply by
 2 pi for the whole body.
@@ -62,7 +71,7 @@ class Setup:
     pressures: dict = dataclasses.field(default_factory=dict)   # boundary -> p or callable p(t)
     gas: tuple | None = None                 # (boundary, p1(0), gamma): the cavity gas
     dynamic: bool = True
-    damping: float = 0.0                     # Newmark alpha (0: trapezoidal rule)
+    damping: float = 0.0                     # theta - 1/2 of the theta-scheme (0: trapezoidal rule)
     lithostatic: tuple | None = None         # (p at the ground, z of the ground): initial pressure
     tol: float = 1e-8                        # relative force residual
     vol_tol: float = 1e-12                   # |int (J - 1)| / volume
@@ -197,26 +206,93 @@ class State:
     V1: float = 0.0               # cavity volume / 2 pi
     V1_0: float = 0.0
     work: dict = dataclasses.field(default_factory=dict)   # accumulated energies / 2 pi
+    work0: dict = dataclasses.field(default_factory=dict)  # the potentials at t = 0 (energies())
 
     @property
     def mesh(self):
         return self.space.mesh
 
 
-class Simulation:
-    """A mesh, a setup and the state; ``step(dt)`` advances it, ``energies()`` reports."""
+@dataclasses.dataclass
+class _Evaluation:
+    """What _evaluate gives at the unknowns x = [du, p, (p1)] of a step: the residual R, its
+    sizes res = (force / force scale, |int (J - 1)| / volume, sum |int q (J - 1)| / volume, gas
+    law) against the tolerances, r_new the force r(du) at the end of the step (the next step's
+    r_n), the return map's output m, the Jacobians J at the points, the volume functionals W of
+    the loaded boundaries; `matrix` the tangent when it was asked for with the residual, else
+    `build_tangent()` assembles it from the residual's intermediates."""
 
-    def __init__(self, mesh, setup: Setup, velocity=None):
+    R: np.ndarray
+    res: tuple
+    r_new: np.ndarray
+    m: dict
+    J: np.ndarray
+    W: dict
+    build_tangent: object                 # () -> the tangent, a CSR of the reduced system
+    matrix: object = None
+
+    def tangent(self):
+        """The tangent at these unknowns: the one assembled with the residual, or built now."""
+        return self.matrix if self.matrix is not None else self.build_tangent()
+
+    def __getitem__(self, key):
+        """The keys of the dict it replaces (tests and benchmarks ask for them): "K" the
+        assembled tangent, "tangent" the builder, and the fields by name."""
+        if key == "K":
+            if self.matrix is None:
+                raise KeyError(key)
+            return self.matrix
+        if key == "tangent":
+            return self.build_tangent
+        if key in ("R", "res", "r_new", "m", "J", "W"):
+            return getattr(self, key)
+        raise KeyError(key)
+
+
+@dataclasses.dataclass
+class _Newton:
+    """A converged Newton iteration of a step: the unknowns x, the evaluation at x, the sizes
+    of the residuals met, the line-search factors taken, the factorisations and the time spent
+    in the linear solver."""
+
+    x: np.ndarray
+    evaluation: _Evaluation
+    residuals: list
+    line_search: list
+    factorisations: int
+    linear_time: float
+
+
+def _converged(res, su):
+    return res[0] < su.tol and res[1] < su.vol_tol and res[2] < 1e3 * su.vol_tol and res[3] < 1e-12
+
+
+def _residual_size(res, su):
+    """One number for the residual sizes, each against its tolerance."""
+    return np.sqrt((res[0] / su.tol) ** 2 + (res[2] / (1e3 * su.vol_tol)) ** 2 + (res[3] / 1e-12) ** 2)
+
+
+class Simulation:
+    """A mesh, a setup and the state; ``step(dt)`` advances it, ``energies()`` reports,
+    ``remeshed(mesh)`` carries it onto a new mesh. Counted over its life, remeshes included:
+    steps, newton_iterations, factorisations, time_linear and time_assembly (s).
+
+    Simulation(mesh, setup, velocity) starts from rest (or the velocity fn(r, z)) at t = 0;
+    Simulation(mesh, setup, state=st) goes on from a state built on that mesh (remeshed())."""
+
+    def __init__(self, mesh, setup: Setup, velocity=None, *, state=None):
         self.setup = setup
         self.linear = LinearSolver(setup.solver)
-        self._last_dt = None
         self.factorisations = 0
-        space = Space(mesh)
-        self.state = self._fresh_state(space, velocity)
         self.steps = 0
         self.newton_iterations = 0
         self.time_linear = 0.0
         self.time_assembly = 0.0
+        if state is None:
+            state = self._fresh_state(Space(mesh), velocity)
+        elif state.mesh is not mesh:
+            raise ValueError("the state given is not on this mesh")
+        self.state = state
 
     # -- set-up ------------------------------------------------------------------------------
     def _pattern(self, space):
@@ -230,49 +306,47 @@ class Simulation:
             d = ub.doflocs[:, zd]
             fixed.append(zd[[np.argmin((d[0] - su.pin_z[0]) ** 2 + (d[1] - su.pin_z[1]) ** 2)]])
         fixed = np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, int)
-        pat = Pattern(space, fixed, cavity_facets=pieces[su.gas[0]] if su.gas else None,
-                      loaded_facets=[pieces[n] for n in names], gas=su.gas is not None)
-        pat.pieces = pieces
-        pat.names = names
-        return pat
+        return Pattern(space, fixed, pieces=pieces, names=names, cavity=su.gas[0] if su.gas else None)
 
     def _fresh_state(self, space, velocity):
         su = self.setup
         pat = self._pattern(space)
-        ub, pb = space.ub, space.pb
+        Nu, Np = space.ub.N, space.pb.N
         nel, nq = space.r.shape
-        v = velocity_dofs(space, velocity) if velocity is not None else np.zeros(ub.N)
-        v[~pat.free[:ub.N]] = 0.0
-        p = np.zeros(pb.N)
+        v = velocity_dofs(space, velocity) if velocity is not None else np.zeros(Nu)
+        v[~pat.free[:Nu]] = 0.0
+        p = np.zeros(Np)
         if su.lithostatic is not None:
             p_top, z_top = su.lithostatic
-            p = p_top + su.material.density * su.gravity * (z_top - pb.doflocs[1])
-        st = State(space=space, pattern=pat, t=0.0, v=v, a=np.zeros(ub.N), p=p,
-                   s=np.zeros((4, nel, nq)), gp=np.zeros((nel, nq)), yielding=np.zeros((nel, nq), bool),
-                   X0=dof_positions(space))
+            p = p_top + su.material.density * su.gravity * (z_top - space.pb.doflocs[1])
+        state = State(space=space, pattern=pat, t=0.0, v=v, a=np.zeros(Nu), p=p,
+                      s=np.zeros((4, nel, nq)), gp=np.zeros((nel, nq)), yielding=np.zeros((nel, nq), bool),
+                      X0=dof_positions(space))
         if su.gas:
             name, p1_0, _ = su.gas
             X = dof_positions(space)
             rd, zd = pat.pieces[name]
             V = volume_functional(X[rd], X[zd], order=1)[0]
-            st.p1, st.V1, st.V1_0 = float(p1_0), V, V
+            state.p1, state.V1, state.V1_0 = float(p1_0), V, V
         if velocity is not None and su.dynamic:
-            st.v = self._divergence_free(st)       # the interpolated field, made incompressible
-        st.work = dict(gas=0.0, ambient=0.0, plastic=0.0)
-        st.work0 = self._potentials(st)
-        st.rdev = self._evaluate(st, np.concatenate([np.zeros(ub.N), p, [st.p1] if su.gas else []]), 1.0,
-                                 tangent=False)["r_new"] if not su.dynamic else self._rest_force(st)
-        return st
+            state.v = self._divergence_free(state)       # the interpolated field, made incompressible
+        state.work = dict(gas=0.0, ambient=0.0, plastic=0.0)
+        state.work0 = self._potentials(state)
+        if su.dynamic:
+            state.rdev = self._rest_force(state)
+        else:
+            x0 = np.concatenate([np.zeros(Nu), p, [state.p1] if su.gas else []])
+            state.rdev = self._evaluate(state, x0, 1.0, tangent=False).r_new
+        return state
 
     def _rest_force(self, st):
         """r at the state itself (du = 0): deviator, gravity and loads at time st.t."""
-        su = self.setup
-        sp_ = st.space
-        P0 = piola(st.s, np.zeros((5,) + sp_.r.shape))[0]
-        f = np.bincount(sp_.edofs.ravel(), weights=np.einsum("ajeq,aeq,eq->je", sp_.B, P0, sp_.w).ravel(),
-                        minlength=sp_.ub.N)
-        Rl = self._loads(st, np.zeros(sp_.ub.N), st.t, st.p1, hessians=False)[0]
-        return f + self._gravity_vector(sp_) + Rl
+        space = st.space
+        P0 = piola(st.s, np.zeros((5,) + space.r.shape))[0]
+        f = np.bincount(space.edofs.ravel(), weights=np.einsum("ajeq,aeq,eq->je", space.B, P0, space.w).ravel(),
+                        minlength=space.ub.N)
+        Rl = self._loads(st, np.zeros(space.ub.N), st.t, st.p1, hessians=False)[0]
+        return f + self._gravity_vector(space) + Rl
 
     # -- pieces of the residual --------------------------------------------------------------
     def _gravity_vector(self, space):
@@ -294,30 +368,30 @@ class Simulation:
             Wv, dW, Hrr, Hrz = volume_functional(X[rd], X[zd])
             W[name] = Wv
             if su.gas and name == su.gas[0]:
-                pb_ = p1
+                p_load = p1
                 dWcav = dW
             else:
                 pv = su.pressures[name]
-                pb_ = float(pv(t)) if callable(pv) else float(pv)
-            np.add.at(R, rd.ravel(), -pb_ * dW[0].ravel())
-            np.add.at(R, zd.ravel(), -pb_ * dW[1].ravel())
+                p_load = float(pv(t)) if callable(pv) else float(pv)
+            np.add.at(R, rd.ravel(), -p_load * dW[0].ravel())
+            np.add.at(R, zd.ravel(), -p_load * dW[1].ravel())
             if hessians:
                 nf = rd.shape[1]
                 H6 = np.zeros((6, 6, nf))
                 H6[:3, :3], H6[:3, 3:] = Hrr, Hrz
                 H6[3:, :3] = np.transpose(Hrz, (1, 0, 2))
-                hess.append(-pb_ * H6)
+                hess.append(-p_load * H6)
         return R, hess, W, dWcav
 
     def _potentials(self, st):
         """Gravity potential and kinetic and elastic energy of a state (per radian)."""
         su = self.setup
-        sp_ = st.space
+        space = st.space
         rho = su.material.density
-        Epot = rho * su.gravity * float(np.sum(sp_.z * sp_.w))
-        vq = sp_.vec_of(st.v)
-        Ekin = 0.5 * rho * float(np.sum((vq ** 2).sum(0) * sp_.w))
-        Eel = float(np.sum(np.einsum("ieq,ieq->eq", st.s, st.s) * sp_.w)) / (4.0 * su.material.shear_modulus)
+        Epot = rho * su.gravity * float(np.sum(space.z * space.w))
+        vq = space.vec_of(st.v)
+        Ekin = 0.5 * rho * float(np.sum((vq ** 2).sum(0) * space.w))
+        Eel = float(np.sum(np.einsum("ieq,ieq->eq", st.s, st.s) * space.w)) / (4.0 * su.material.shear_modulus)
         return dict(gravity=Epot, kinetic=Ekin, elastic=Eel)
 
     # -- one step ------------------------------------------------------------------------------
@@ -332,88 +406,99 @@ class Simulation:
             raise
 
     def _step(self, dt):
-        su = self.setup
-        st = self.state
-        mat = su.material
-        sp_, pat = st.space, st.pattern
-        Nu, Np = pat.Nu, pat.Np
-        w = sp_.w
-        t_new = st.t + dt
         t0 = _time.perf_counter()
+        st = self.state
+        newton = self._newton(st, dt)
+        self.factorisations += newton.factorisations
+        new, detmin = self._accept(st, dt, newton.x, newton.evaluation)
+        self.state = new
+        iterations = len(newton.residuals) - 1
+        self.steps += 1
+        self.newton_iterations += iterations
+        self.time_linear += newton.linear_time
+        self.time_assembly += _time.perf_counter() - t0 - newton.linear_time
+        return dict(iterations=iterations, factorisations=newton.factorisations, residuals=newton.residuals,
+                    min_det=detmin, steps=newton.line_search)
+
+    def _newton(self, st, dt):
+        """Newton's iteration of a step from st, from the predictor du = dt v + dt^2 a / 2, with
+        a kept factorisation: the tangent is factorised again only when the residual falls by
+        less than a factor `reuse_rate` in an iteration (or grows). The kept factorisation
+        survives a change of dt (the tangent's 1 / dt^2 term): the convergence rate decides when
+        it is too far off. A fresh Newton step that does not reduce the residual backtracks.
+        Raises StepFailed when it does not converge in max_iter iterations."""
+        su = self.setup
+        pat = st.pattern
+        Nu = pat.Nu
+        free = pat.free
         if su.dynamic:
             du0 = dt * st.v + 0.5 * dt * dt * st.a              # predictor
         else:
             du0 = np.zeros(Nu)
-        du0[~pat.free[:Nu]] = 0.0
+        du0[~free[:Nu]] = 0.0
         x = np.concatenate([du0, st.p, [st.p1] if su.gas else []])
-        free = pat.free
-        hist = []
-        hist_lam = []
+        residuals, line_search = [], []
         lin_time = 0.0
-        # the kept factorisation survives a change of dt (the tangent's 1 / dt^2 term): the
-        # convergence rate decides when it is too far off
-        self._last_dt = dt
-
-        def converged(res):
-            return res[0] < su.tol and res[1] < su.vol_tol and res[2] < 1e3 * su.vol_tol and res[3] < 1e-12
-
-        def size(res):
-            return np.sqrt((res[0] / su.tol) ** 2 + (res[2] / (1e3 * su.vol_tol)) ** 2 + (res[3] / 1e-12) ** 2)
-
-        # Newton with a kept factorisation: the tangent is factorised again only when the
-        # residual falls by less than a factor `reuse_rate` in an iteration (or grows)
         lin = self.linear
         fresh = lin.lu is None or not su.reuse_factor
-        ev = self._evaluate(st, x, dt, tangent=fresh)
+        current = self._evaluate(st, x, dt, tangent=fresh)
         nfact = 0
         for it in range(su.max_iter):
-            hist.append(ev["res"])
-            if it > 0 and converged(ev["res"]):
+            residuals.append(current.res)
+            if it > 0 and _converged(current.res, su):
                 break
             tl = _time.perf_counter()
             if fresh:
-                lin.factor(ev["K"] if "K" in ev else ev["tangent"]())
+                lin.factor(current.tangent())
                 nfact += 1
             dx = np.zeros_like(x)
-            dx[free] = lin.solve(-ev["R"][free])
+            dx[free] = lin.solve(-current.R[free])
             lin_time += _time.perf_counter() - tl
             if not np.all(np.isfinite(dx)):
                 raise StepFailed(f"t = {st.t:.6g} s: the linear solve gave non-finite values")
-            trial = x + dx
-            ev_t = self._evaluate(st, trial, dt, tangent=False)
-            rate = size(ev_t["res"]) / max(size(ev["res"]), 1e-300)
+            x_trial = x + dx
+            trial = self._evaluate(st, x_trial, dt, tangent=False)
+            rate = _residual_size(trial.res, su) / max(_residual_size(current.res, su), 1e-300)
             if rate > 1.0 and not fresh:
                 fresh = True            # the kept tangent is too old: refactorise, same x
                 continue
             if rate > 1.0:              # a fresh Newton step that does not help: backtrack
                 lam = 0.5
                 while lam > 1.0 / 16:
-                    ev_t = self._evaluate(st, x + lam * dx, dt, tangent=False)
-                    if size(ev_t["res"]) < size(ev["res"]):
+                    trial = self._evaluate(st, x + lam * dx, dt, tangent=False)
+                    if _residual_size(trial.res, su) < _residual_size(current.res, su):
                         break
                     lam *= 0.5
-                trial = x + lam * dx
-                hist_lam.append(lam)
-            x, ev = trial, ev_t
+                x_trial = x + lam * dx
+                line_search.append(lam)
+            x, current = x_trial, trial
             fresh = rate > su.reuse_rate or not su.reuse_factor
         else:
-            hist.append(ev["res"])
-            if not converged(ev["res"]):
+            residuals.append(current.res)
+            if not _converged(current.res, su):
                 lin.drop()
                 raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: Newton did not converge in "
-                                 f"{su.max_iter} iterations (force residual {ev['res'][0]:.2e}, "
-                                 f"volume {ev['res'][1]:.2e})")
-        self.factorisations += nfact
-        # -- accept the step ------------------------------------------------------------------
+                                 f"{su.max_iter} iterations (force residual {current.res[0]:.2e}, "
+                                 f"volume {current.res[1]:.2e})")
+        return _Newton(x=x, evaluation=current, residuals=residuals, line_search=line_search,
+                       factorisations=nfact, linear_time=lin_time)
+
+    def _accept(self, st, dt, x, ev):
+        """The state at the end of a converged step from st: the mesh moved by du (StepFailed
+        if an element degenerates or turns inside out), the velocity and acceleration of the
+        theta-scheme, the return map's stress, the energies of the step (_budget). Returns it
+        and the smallest Jacobian determinant of the moved mesh."""
+        su = self.setup
+        space, pat = st.space, st.pattern
+        Nu, Np = pat.Nu, pat.Np
         du, p = x[:Nu], x[Nu:Nu + Np]
-        m = ev["m"]
-        new_mesh = moved_mesh(sp_, du)
+        m = ev.m
         try:
-            new_space = Space(new_mesh)
+            new_space = Space(moved_mesh(space, du))
         except Exception as e:            # skfem refuses a zero Jacobian
             raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: the moved mesh is degenerate ({e})") from None
         # skfem integrates with |det|: an element turned inside out shows only as a sign change
-        orient = np.sign(sp_.ub.mapping.detDF(sp_.ub.X).mean(axis=1))[:, None]
+        orient = np.sign(space.ub.mapping.detDF(space.ub.X).mean(axis=1))[:, None]
         detmin = float(np.min(new_space.ub.mapping.detDF(new_space.ub.X) * orient))
         if not detmin > 0.0:
             raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: an element turned inside out")
@@ -423,41 +508,50 @@ class Simulation:
             a_new = (v_new - st.v) / dt
         else:
             a_new, v_new = st.a, du / dt
+        p1, V1 = (float(x[-1]), ev.W[su.gas[0]]) if su.gas else (0.0, 0.0)
+        work = self._budget(st, dt, ev, p1, V1)
+        # the pattern of the moved mesh: the topology is the same, so it is reused
+        new = State(space=new_space, pattern=pat, t=st.t + dt, v=v_new, a=a_new, p=p, s=m["s"],
+                    gp=st.gp + m["dgamma"], yielding=m["plastic"], X0=st.X0, rdev=ev.r_new, p1=p1, V1=V1,
+                    V1_0=st.V1_0 if su.gas else 0.0, work=work, work0=st.work0)
+        return new, detmin
+
+    def _budget(self, st, dt, ev, p1, V1):
+        """The energies accumulated to the end of the step from st (ev: the evaluation at its
+        solution; p1, V1: the gas at its end): st.work plus the plastic dissipation, the gas's
+        internal energy given up and the ambient pressure's work of the step."""
+        su = self.setup
+        mat = su.material
+        space, pat = st.space, st.pattern
+        m = ev.m
         # plastic dissipation of the step: s : (s_trial - s) / (2 mu) over the step's volume
         # the work of the stress on the plastic strain (s_trial - s) / (2 mu) of the step, with the
         # stress averaged over the step as the trapezoidal rule averages the forces (so that the
         # budget closes to the order of the time integration; backward Euler would take s alone)
         s_avg = 0.5 * (m["s"] + m["s_rot"]) if su.dynamic and su.damping == 0.0 else m["s"]
-        diss = float(np.sum(np.einsum("ieq,ieq->eq", s_avg, m["s_trial"] - m["s"]) * w)) / (2 * mat.shear_modulus)
+        diss = float(np.sum(np.einsum("ieq,ieq->eq", s_avg, m["s_trial"] - m["s"]) * space.w)) \
+            / (2 * mat.shear_modulus)
         work = dict(st.work)
         work["plastic"] += diss
-        new = State(space=new_space, pattern=self._repattern(new_space, pat), t=t_new, v=v_new, a=a_new, p=p,
-                    s=m["s"], gp=st.gp + m["dgamma"], yielding=m["plastic"], X0=st.X0, work=work,
-                    rdev=ev["r_new"])
-        new.work0 = st.work0
         if su.gas:
-            name, p10, gam = su.gas
-            new.p1, new.V1, new.V1_0 = float(x[-1]), ev["W"][name], st.V1_0
+            gam = su.gas[2]
             # the gas's internal energy given up in the step (exact for the adiabat)
-            work["gas"] += (st.p1 * st.V1 - new.p1 * new.V1) / (gam - 1)
+            work["gas"] += (st.p1 * st.V1 - p1 * V1) / (gam - 1)
+        t_new = st.t + dt
         for name in pat.names:
             if not (su.gas and name == su.gas[0]):
                 pv = su.pressures[name]
                 # the ambient pressure's work, trapezoidal in time (exact when p is constant)
                 pa = 0.5 * ((pv(st.t) if callable(pv) else pv) + (pv(t_new) if callable(pv) else pv))
-                X = dof_positions(sp_)
+                X = dof_positions(space)
                 rd, zd = pat.pieces[name]
                 W0 = volume_functional(X[rd], X[zd], order=1)[0]
-                work["ambient"] += pa * (ev["W"][name] - W0)
-        self.state = new
-        self.steps += 1
-        self.newton_iterations += len(hist) - 1
-        self.time_linear += lin_time
-        self.time_assembly += _time.perf_counter() - t0 - lin_time
-        return dict(iterations=len(hist) - 1, factorisations=nfact, residuals=hist, min_det=detmin, steps=hist_lam)
+                work["ambient"] += pa * (ev.W[name] - W0)
+        return work
 
     def _evaluate(self, st, x, dt, tangent=True):
-        """Residual (and tangent) of a step from state st at the unknowns x = [du, p, (p1)].
+        """Residual (and tangent) of a step from state st at the unknowns x = [du, p, (p1)]: an
+        _Evaluation, its tangent assembled when `tangent`, else built on demand.
 
         Static:  r(du) + f_p(du, p) = 0.
         Dynamic (theta-scheme, theta = 1/2 + damping; 1/2 is the trapezoidal rule):
@@ -468,35 +562,35 @@ class Simulation:
         (carrying it in r_n too makes the constrained system unstable)."""
         su = self.setup
         mat = su.material
-        sp_, pat = st.space, st.pattern
+        space, pat = st.space, st.pattern
         Nu, Np = pat.Nu, pat.Np
-        w = sp_.w
+        w = space.w
         free = pat.free
         t_new = st.t + dt
-        fgrav = self._gravity_vector(sp_)
+        fgrav = self._gravity_vector(space)
         th = 0.5 + su.damping if su.dynamic else 1.0
         du, p = x[:Nu], x[Nu:Nu + Np]
         p1 = x[-1] if su.gas else 0.0
-        g = sp_.g_of(du)
-        pq = sp_.p_of(p)
+        g = space.g_of(du)
+        pq = space.p_of(p)
         # a residual alone leaves out the derivatives, which cost nearly as much again: Newton
         # evaluates more than twice as many residuals as tangents (the tangent builds them)
         m = return_map(st.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction, tangent=tangent)
         Ps = piola(m["s"], g, derivatives=False)[0]
         Pp = piola(-pq * M_VEC[:, None, None], g, derivatives=False)[0]
         J, dJ = jacobian(g)
-        ed = sp_.edofs
-        Re_s = np.einsum("ajeq,aeq,eq->je", sp_.B, Ps, w, optimize=True)
-        Re_p = np.einsum("ajeq,aeq,eq->je", sp_.B, Pp, w, optimize=True)
-        Rl, hess, W, dWcav = self._loads(st, du, t_new, p1, hessians=tangent)
+        ed = space.edofs
+        Re_s = np.einsum("ajeq,aeq,eq->je", space.B, Ps, w, optimize=True)
+        Re_p = np.einsum("ajeq,aeq,eq->je", space.B, Pp, w, optimize=True)
+        Rl, _, W, dWcav = self._loads(st, du, t_new, p1, hessians=False)     # _tangent takes the Hessians
         r_new = np.bincount(ed.ravel(), weights=Re_s.ravel(), minlength=Nu) + fgrav + Rl
         R_u = th * r_new + np.bincount(ed.ravel(), weights=Re_p.ravel(), minlength=Nu)
         if su.dynamic:
-            Me = sp_.mass_local(mat.density)
+            Me = space.mass_local(mat.density)
             cm = 1.0 / (th * dt * dt)
             inert = np.einsum("jke,ke->je", Me, (du - dt * st.v)[ed])
             R_u = R_u + cm * np.bincount(ed.ravel(), weights=inert.ravel(), minlength=Nu) + (1 - th) * st.rdev
-        R_p = np.bincount(sp_.pdofs.ravel(), weights=np.einsum("keq,eq->ke", sp_.psi, (J - 1.0) * w).ravel(),
+        R_p = np.bincount(space.pdofs.ravel(), weights=np.einsum("keq,eq->ke", space.psi, (J - 1.0) * w).ravel(),
                           minlength=Np)
         R = [R_u, R_p]
         if su.gas:
@@ -513,9 +607,8 @@ class Simulation:
                                              minlength=Nu)[fu])
                 + (np.linalg.norm(cm * np.bincount(ed.ravel(), weights=np.abs(inert).ravel(), minlength=Nu)[fu])
                    if su.dynamic else 0.0) + 1e-300)
-        res = (np.linalg.norm(R_u[fu]) / fref, abs(R_p.sum()) / sp_.volume(),
-               np.abs(R_p).sum() / sp_.volume(), abs(R[-1]) if su.gas else 0.0)
-        ev = dict(m=m, J=J, W=W, R=R, res=res, r_new=r_new)
+        res = (np.linalg.norm(R_u[fu]) / fref, abs(R_p.sum()) / space.volume(),
+               np.abs(R_p).sum() / space.volume(), abs(R[-1]) if su.gas else 0.0)
 
         def build():
             # built after a residual alone, the return map runs again with its derivatives (the
@@ -525,17 +618,14 @@ class Simulation:
             dPdg_p = piola(-pq * M_VEC[:, None, None], g)[2]
             return self._tangent(st, dt, th, mt, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1,
                                  Me if su.dynamic else None)
-        if not tangent:
-            ev["tangent"] = build
-            return ev
-        ev["K"] = build()
-        return ev
+        return _Evaluation(R=R, res=res, r_new=r_new, m=m, J=J, W=W, build_tangent=build,
+                           matrix=build() if tangent else None)
 
     def _tangent(self, st, dt, th, m, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1, Me):
         """The tangent of _evaluate's residual at the same unknowns (from its intermediates)."""
         su = self.setup
-        sp_, pat = st.space, st.pattern
-        w = sp_.w
+        space, pat = st.space, st.pattern
+        w = space.w
         hess = self._loads(st, du, st.t + dt, p1, hessians=True)[1]
         if su.dynamic:
             cm = 1.0 / (th * dt * dt)
@@ -543,12 +633,12 @@ class Simulation:
         # at the points (element-major views: (nel, nq, 5, 5))
         em = lambda a: np.moveaxis(a, (0, 1), (2, 3))
         A = th * (em(dPds) @ em(m["D"]) @ em(m["E"]) + em(dPdg_s)) + em(dPdg_p)
-        Kuu = sp_.stiffness_local(A)
+        Kuu = space.stiffness_local(A)
         if su.dynamic:
             Kuu = Kuu + cm * Me
         dPdp = np.einsum("abeq,beq->aeq", dPds, th * m["dsdp"] - M_VEC[:, None, None])
-        Kup = np.einsum("ajeq,aeq,keq,eq->jke", sp_.B, dPdp, sp_.psi, w, optimize=True)
-        Kpu = np.einsum("keq,aeq,ajeq,eq->kje", sp_.psi, dJ, sp_.B, w, optimize=True)
+        Kup = np.einsum("ajeq,aeq,keq,eq->jke", space.B, dPdp, space.psi, w, optimize=True)
+        Kpu = np.einsum("keq,aeq,ajeq,eq->kje", space.psi, dJ, space.B, w, optimize=True)
         parts = [Kuu, Kup, Kpu] + [th * h for h in hess]
         if su.gas:
             name, p10, gam = su.gas
@@ -581,36 +671,35 @@ class Simulation:
         s = s * np.where(tau > tau_y, tau_y / np.where(tau > 0, tau, 1.0), 1.0)
         gp = qt(old.gp)
         yielding = tr.transfer_quadrature_nearest(old.space.ub, space.ub, old.yielding.astype(float)) > 0.5
-        new_sim = Simulation.__new__(Simulation)
-        new_sim.__dict__.update(self.__dict__)
-        pat = new_sim._pattern(space)
+        # the state is built with this simulation's methods (they depend on the setup alone), then
+        # a Simulation of the same setup goes on from it with a fresh linear solver and these counters
+        pat = self._pattern(space)
         st = State(space=space, pattern=pat, t=old.t, v=v, a=np.zeros(space.ub.N), p=p, s=s, gp=gp,
-                   yielding=yielding, X0=X0, work=dict(old.work))
-        st.work0 = old.work0
-        st.p1, st.V1_0 = old.p1, old.V1_0
+                   yielding=yielding, X0=X0, p1=old.p1, V1_0=old.V1_0, work=dict(old.work), work0=old.work0)
         if su.gas:
             name, _, _ = su.gas
             X = dof_positions(space)
             rd, zd = pat.pieces[name]
             st.V1 = volume_functional(X[rd], X[zd], order=1)[0]
             st.V1_0 = old.V1_0 * st.V1 / old.V1          # keeps p1 = p1(0) (V1_0 / V1)^gamma
-        st.v = new_sim._divergence_free(st)
-        st.rdev = new_sim._rest_force(st)
-        new_sim.state = st
-        new_sim.linear = LinearSolver(su.solver)
-        new_sim._last_dt = None
+        st.v = self._divergence_free(st)
+        st.rdev = self._rest_force(st)
+        new_sim = Simulation(mesh, su, state=st)
+        new_sim.steps, new_sim.newton_iterations = self.steps, self.newton_iterations
+        new_sim.factorisations = self.factorisations
+        new_sim.time_linear, new_sim.time_assembly = self.time_linear, self.time_assembly
         return new_sim
 
     def _divergence_free(self, st):
         """The M-orthogonal projection of st.v onto the fields with int q div v r dA = 0."""
-        sp_, pat = st.space, st.pattern
+        space, pat = st.space, st.pattern
         Nu, Np = pat.Nu, pat.Np
-        Me = sp_.mass_local(self.setup.material.density)
-        w = sp_.w
-        Kup = -np.einsum("ajeq,a,keq,eq->jke", sp_.B, G0, sp_.psi, w, optimize=True)
-        Kpu = np.einsum("keq,a,ajeq,eq->kje", sp_.psi, G0, sp_.B, w, optimize=True)
+        Me = space.mass_local(self.setup.material.density)
+        w = space.w
+        Kup = -np.einsum("ajeq,a,keq,eq->jke", space.B, G0, space.psi, w, optimize=True)
+        Kpu = np.einsum("keq,a,ajeq,eq->kje", space.psi, G0, space.B, w, optimize=True)
         parts = [Me, Kup, Kpu] + [np.zeros((6, 6, pat.pieces[n][0].shape[1])) for n in pat.names]
-        rhs_u = np.bincount(sp_.edofs.ravel(), weights=np.einsum("jke,ke->je", Me, st.v[sp_.edofs]).ravel(),
+        rhs_u = np.bincount(space.edofs.ravel(), weights=np.einsum("jke,ke->je", Me, st.v[space.edofs]).ravel(),
                             minlength=Nu)
         rhs = np.concatenate([rhs_u, np.zeros(Np)])
         if self.setup.gas:
@@ -620,10 +709,6 @@ class Simulation:
         x = np.zeros(pat.N)
         x[pat.free] = LinearSolver(self.setup.solver)(pat.matrix(parts), rhs[pat.free])
         return x[:Nu]
-
-    def _repattern(self, space, pat):
-        """The pattern of the moved mesh: the topology is the same, so it is reused."""
-        return pat
 
     def energies(self):
         """Energy budget per radian: inputs (gas work + ambient work) against stored and lost."""
