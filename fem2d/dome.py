@@ -17,6 +17,22 @@ criterion, with the same observables:
 - the ballistic stage (radial.ballistics) on the material at breakdown, grouped into rays by
   its initial angle about the charge so that (5.1) is applied to each ray's centre of mass as
   in the radial model: theta+, R+ = H tan theta+, the slope correction and the heap.
+
+The driver: solve() builds a DomeRun and loops over its parts, as pyro2 splits a run into
+compute_timestep / evolve / finished and PyClaw's solver accepts or rejects a step while its
+controller owns the output times and frames:
+
+- the step size: first_dt(), then next_dt(step) from the motion of the boundaries and Newton's
+  iterations; each step is shortened to end on the next output time;
+- try_step(dt): a step, cut by half and tried again from the same state when it fails, up to
+  10 times (then the outcome "failed"); record(step): the counters and the histories;
+- capture(step): the profiles at the apex rises passed (interpolated in the step), the
+  profiles and frames at the output times, the progress line;
+- the ends: finished() (max_steps, max_time: pyro2's), off_budget() (the energy budget),
+  dome_done() (breakdown, camouflet); remesh_if_needed() between steps;
+- a _Snapshot of the run at the start of each step: Ctrl-C restores it (outcome "interrupted")
+  and solve raises Interrupted with the result to the last finished step;
+- finish(): the FemResult, at breakdown the crater and the heap by the ballistic stage.
 """
 from __future__ import annotations
 
@@ -34,7 +50,7 @@ from radial.scene import load_scene
 from radial.solver import Profile
 
 from .mesh import RayMeshSpec, quality, ray_mesh
-from .stepper import Material, Setup, Simulation, StepFailed, dof_positions
+from .stepper import Material, Setup, Simulation, State, StepFailed, dof_positions
 
 __all__ = ["PRESETS", "solve", "FemResult", "Interrupted", "OUTCOMES"]
 
@@ -167,20 +183,22 @@ HEAP_BINS = 120
 
 
 def scene_setup(scene):
-    v = scene.values
-    p1_0 = v["charge.cavity_pressure"]
+    values = scene.values
+    p1_0 = values["charge.cavity_pressure"]
     if p1_0 is None:
-        p1_0 = float(eq.initial_cavity_pressure(v["charge.gamma"], v["charge.gas_fraction"], v["charge.energy"],
-                                                v["charge.cavity_radius"]))
-    mat = Material(v["medium.density"], v["medium.shear_modulus"], v["medium.cohesion"], v["medium.friction"])
-    return Setup(mat, gravity=v["ambient.gravity"], roller=("axis",), fixed=("far",),
-                 pressures={"surface": v["ambient.pressure"]}, gas=("cavity", float(p1_0), v["charge.gamma"]),
-                 lithostatic=(v["ambient.pressure"], 0.0), dynamic=True), p1_0
+        p1_0 = float(eq.initial_cavity_pressure(values["charge.gamma"], values["charge.gas_fraction"],
+                                                values["charge.energy"], values["charge.cavity_radius"]))
+    mat = Material(values["medium.density"], values["medium.shear_modulus"], values["medium.cohesion"],
+                   values["medium.friction"])
+    return Setup(mat, gravity=values["ambient.gravity"], roller=("axis",), fixed=("far",),
+                 pressures={"surface": values["ambient.pressure"]},
+                 gas=("cavity", float(p1_0), values["charge.gamma"]),
+                 lithostatic=(values["ambient.pressure"], 0.0), dynamic=True), p1_0
 
 
 def scene_mesh(scene, resolution, far=FAR):
-    v = scene.values
-    H, a = v["charge.depth"], v["charge.cavity_radius"]
+    values = scene.values
+    H, a = values["charge.depth"], values["charge.cavity_radius"]
     pr = dict(PRESETS[resolution] if isinstance(resolution, str) else resolution)
     pr.setdefault("n_r", layers(H, a, far * H, pr["n_up"], pr["growth"]))
     spec = RayMeshSpec(H=H, a=a, Rf=far * H, n_theta_up=pr["n_up"], n_theta_down=pr["n_down"], n_r=pr["n_r"],
@@ -190,9 +208,9 @@ def scene_mesh(scene, resolution, far=FAR):
 
 def initial_velocity(scene, Rf):
     """v_r = Q(theta) / R^2 about the charge, Q from (4.1) with r2 the distance to the boundary."""
-    v = scene.values
-    H, r1, rho = v["charge.depth"], v["charge.cavity_radius"], v["medium.density"]
-    alpha, E = v["charge.kinetic_fraction"], v["charge.energy"]
+    values = scene.values
+    H, r1, rho = values["charge.depth"], values["charge.cavity_radius"], values["medium.density"]
+    alpha, E = values["charge.kinetic_fraction"], values["charge.energy"]
     if alpha <= 0:
         return None
 
@@ -213,46 +231,46 @@ def initial_velocity(scene, Rf):
 # ------------------------------------------------------------------------------ observables
 
 
-def surface_profile(st):
+def surface_profile(state):
     """The ground surface now: (x, z) of its P2 nodes sorted outwards, and its initial x."""
-    ub = st.space.ub
-    X = dof_positions(st.space)
+    ub = state.space.ub
+    X = dof_positions(state.space)
     d = ub.get_dofs("surface")
     rd, zd = d.all("u^1"), d.all("u^2")
-    o = np.argsort(st.X0[rd])
-    return X[rd][o], X[zd][o], st.X0[rd][o]
+    o = np.argsort(state.X0[rd])
+    return X[rd][o], X[zd][o], state.X0[rd][o]
 
 
-def apex(st):
+def apex(state):
     """Height and vertical velocity of the surface on the axis."""
-    ub = st.space.ub
+    ub = state.space.ub
     zd = ub.get_dofs("surface").all("u^2")
     rpos = ub.doflocs[0, zd]
     k = zd[np.argmin(rpos)]
-    X = dof_positions(st.space)
-    return float(X[k]), float(st.v[k])
+    X = dof_positions(state.space)
+    return float(X[k]), float(state.v[k])
 
 
-def mesh_quality(st):
+def mesh_quality(state):
     """Smallest angle (deg) of the vertex triangles and smallest element Jacobian ratio."""
-    m = st.space.mesh
+    m = state.space.mesh
     q = quality(SimpleNamespace(p=m.doflocs[:, :m.nvertices], t=m.t))
-    d = st.space.ub.mapping.detDF(st.space.ub.X)
+    d = state.space.ub.mapping.detDF(state.space.ub.X)
     d = d * np.sign(d.mean(axis=1))[:, None]              # signed: a folding element goes below 0
     ratio = float(np.min(d.min(axis=1) / d.max(axis=1)))
     return q["min_angle_deg"], ratio
 
 
-def material_rays(st, H, rho, n_bins, theta_max):
+def material_rays(state, H, rho, n_bins, theta_max):
     """The material grouped into rays by its initial angle about the charge: each element's
     mass, and per ray the mass, centre of mass and mean velocity (as the radial model's rays)."""
-    sp_ = st.space
-    w = sp_.w
+    space = state.space
+    w = space.w
     mass_q = rho * 2 * math.pi * w                        # per quadrature point
-    X = dof_positions(sp_)
-    xq = sp_.vec_of(X)                                    # current positions at the qps
-    x0q = sp_.vec_of(st.X0)                               # initial positions
-    vq = sp_.vec_of(st.v)
+    X = dof_positions(space)
+    xq = space.vec_of(X)                                  # current positions at the qps
+    x0q = space.vec_of(state.X0)                          # initial positions
+    vq = space.vec_of(state.v)
     ang = np.arctan2(x0q[0], x0q[1] + H)
     edges = np.linspace(0.0, theta_max, n_bins + 1)
     centres = 0.5 * (edges[1:] + edges[:-1])
@@ -309,303 +327,337 @@ class _Progress:
             sys.stderr.write("\n")
 
 
-def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
-          frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
-          motion=0.05, damping=0.0):
-    """Run the finite-element reference on a scene (a Scene, a shipped name or a path).
+@dataclasses.dataclass(frozen=True)
+class _Snapshot:
+    """A run at the start of a step (the end of the last finished one): what an interrupt rolls
+    back to. The simulation and its state, the state before the last step, the counters, how
+    many profiles, frames and notes there were, the output times still to come and the next
+    apex rise to give a profile at."""
 
-    resolution: "coarse", "medium" or "fine" (PRESETS). motion: largest move of the surface in
-    a step, as a fraction of the smallest element size at the surface. Returns a FemResult."""
-    t_start = _time.perf_counter()
-    scene = load_scene(scene)
-    if isinstance(resolution, str) and resolution not in PRESETS:
-        raise ValueError(f"resolution = {resolution!r}: it must be one of {', '.join(PRESETS)}")
-    v = scene.values
-    H = v["charge.depth"]
-    rho = v["medium.density"]
-    setup, p1_0 = scene_setup(scene)
-    setup.damping = damping
-    rm, spec, preset = scene_mesh(scene, resolution, far)
-    mesh = rm.quadratic()
-    sim = Simulation(mesh, setup, velocity=initial_velocity(scene, spec.Rf))
-    rise_break = v["model.breakdown_rise"] * H
-    t_char = max(H * math.sqrt(rho / p1_0), math.sqrt(H / v["ambient.gravity"]) if v["ambient.gravity"] > 0 else 0)
-    t_max = v["model.max_time"] or 40.0 * t_char
-    prog = _Progress(sys.stderr.isatty() if progress is None else progress, rise_break)
-    notes = []
-    if v["medium.cohesion"] <= 0.0 and v["medium.friction"] <= 0.0:
-        notes.append("the medium has no strength (c = k = 0): the gas pushing it is Rayleigh-Taylor unstable at "
-                     "the cavity wall, the mesh tangles and the result depends on round-off; the reference is "
-                     "not reliable here (docs/limits.md)")
+    sim: Simulation
+    state: State
+    prev: State | None
+    steps: int
+    remeshes: int
+    n_profiles: int
+    n_frames: int
+    n_notes: int
+    times: tuple
+    krise: int
 
-    vol0 = sim.state.space.volume()
-    hist = {k: [] for k in ("time", "apex_rise", "apex_velocity", "cavity_pressure", "cavity_volume",
-                             "kinetic_energy", "elastic_energy", "gravity_energy", "gas_work", "ambient_work",
-                             "plastic_dissipation", "volume", "dt", "newton", "factorisations", "wall",
-                             "plastic_fraction")}
 
-    def record(s):
-        st = s.state
-        z, w = apex(st)
-        e = s.energies()
-        hist["time"].append(st.t)
+@dataclasses.dataclass
+class _Step:
+    """A step taken (DomeRun.try_step): the solver's report, the state it started from, its
+    size, the output time it ends on (None if none) and the step size asked for after the
+    cuts of failed tries."""
+
+    info: dict
+    prev: State
+    dt: float
+    hit: float | None
+    asked: float
+
+
+HISTORY_COLUMNS = ("time", "apex_rise", "apex_velocity", "cavity_pressure", "cavity_volume", "kinetic_energy",
+                   "elastic_energy", "gravity_energy", "gas_work", "ambient_work", "plastic_dissipation", "volume",
+                   "dt", "newton", "factorisations", "wall", "plastic_fraction")
+
+
+class DomeRun:
+    """The dome stage of one scene: its constants, the simulation, the histories, outputs and
+    counters. solve() drives it; each method is one part of a step (see the module docstring)."""
+
+    def __init__(self, scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
+                 frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
+                 motion=0.05, damping=0.0):
+        self.t_start = _time.perf_counter()
+        scene = load_scene(scene)
+        if isinstance(resolution, str) and resolution not in PRESETS:
+            raise ValueError(f"resolution = {resolution!r}: it must be one of {', '.join(PRESETS)}")
+        self.scene, self.resolution = scene, resolution
+        values = scene.values
+        self.H = H = values["charge.depth"]
+        self.rho = rho = values["medium.density"]
+        setup, self.p1_0 = scene_setup(scene)
+        setup.damping = damping
+        rm, self.spec, self.preset = scene_mesh(scene, resolution, far)
+        self.sim = Simulation(rm.quadratic(), setup, velocity=initial_velocity(scene, self.spec.Rf))
+        self.rise_break = values["model.breakdown_rise"] * H
+        g = values["ambient.gravity"]
+        self.t_char = max(H * math.sqrt(rho / self.p1_0), math.sqrt(H / g) if g > 0 else 0)
+        self.t_max = values["model.max_time"] or 40.0 * self.t_char
+        self.max_steps, self.motion = max_steps, motion
+        self.remesh_angle, self.remesh_ratio = remesh_angle, remesh_ratio
+        self.progress = _Progress(sys.stderr.isatty() if progress is None else progress, self.rise_break)
+        self.notes = []
+        if values["medium.cohesion"] <= 0.0 and values["medium.friction"] <= 0.0:
+            self.notes.append("the medium has no strength (c = k = 0): the gas pushing it is Rayleigh-Taylor "
+                              "unstable at the cavity wall, the mesh tangles and the result depends on round-off; "
+                              "the reference is not reliable here (docs/limits.md)")
+        self.vol0 = self.sim.state.space.volume()
+        self.hist = {key: [] for key in HISTORY_COLUMNS}
+        self._record(0.0, None)
+        self.profiles, self.frames = [], []
+        self.rise_levels = sorted(f * H for f in profile_rises)
+        self.profile_times = {float(t) for t in profile_times}
+        self.frame_times = {float(t) for t in frame_times}
+        self.times = sorted(self.profile_times | self.frame_times)     # output times still to come
+        self.krise = 0                                                  # the next rise level
+        state = self.sim.state
+        while self.times and self.times[0] <= state.t:                  # outputs at the start
+            self._outputs_at(self.times.pop(0), state, apex(state)[0])
+        self.outcome = None
+        self.steps = 0
+        self.remeshes = 0
+        self.prev = None                                                # the state before the last step
+        self.fresh = mesh_quality(state)       # the element quality of the current mesh when it was new
+        self.worst = self.fresh                # the worst element quality met over the run (every step)
+        self.work_max = 0.0                    # the largest work done so far (the energy budget's scale)
+
+    # -- the step size (pyro2's compute_timestep) ----------------------------------------------
+    def first_dt(self):
+        """The first step: the surface moves about `motion` of an element under its velocity and
+        the acceleration of the gas on the roof, a0 ~ p1 / (rho (H - r1))."""
+        state = self.sim.state
+        h_min = _surface_size(state)
+        a0 = self.p1_0 / (self.rho * (self.H - self.scene.values["charge.cavity_radius"]))
+        d = self.motion * h_min
+        dt = 2 * d / (math.sqrt(2 * a0 * d) + 1e-300)
+        return min(dt, CAVITY_MOTION * self.motion * _boundary_time(state, ("cavity",)))
+
+    def next_dt(self, step):
+        """The step after `step`: no node of the ground surface moves more than `motion` of the
+        length of its edges, nor a node of the cavity wall more than CAVITY_MOTION x that
+        (benchmarks/fem2d_timestep.py); it grows while Newton converges fast, and a step cut
+        short at an output time does not shrink the next."""
+        state = self.sim.state
+        lim = self.motion * min(_boundary_time(state, ("surface",)),
+                                CAVITY_MOTION * _boundary_time(state, ("cavity",)))
+        iterations = step.info["iterations"]
+        grow = 1.25 if iterations <= 10 else (1.0 if iterations <= 15 else 0.7)
+        return min(lim, grow * step.dt if step.hit is None else max(step.asked, step.dt))
+
+    def _clip(self, dt):
+        """dt shortened to max_time and to the next output time (then taken off the list):
+        (the step's size, the output time it ends on or None)."""
+        t = self.sim.state.t
+        dt_step = min(dt, self.t_max - t)
+        if self.times and t + dt_step >= self.times[0] - 1e-15 * max(1.0, t):
+            return max(self.times[0] - t, 1e-9 * self.t_char), self.times.pop(0)
+        return dt_step, None
+
+    # -- a step (the solver accepts or rejects it) ---------------------------------------------
+    def try_step(self, dt):
+        """A step of about dt (_clip); one that fails (Newton, an inverted element) is cut by
+        half and tried again from the same state, up to 10 times. Returns the _Step, or None
+        with the outcome "failed" and a note."""
+        sim = self.sim
+        start = sim.state
+        cuts = 0
+        while True:
+            dt_step, hit = self._clip(dt)
+            try:
+                info = sim.step(dt_step)
+            except StepFailed as e:
+                sim.state = start
+                if hit is not None:
+                    self.times.insert(0, hit)
+                cuts += 1
+                if cuts > 10:
+                    self.outcome = "failed"
+                    self.notes.append(f"the step at t = {start.t:.6g} s (step {self.steps + 1}) failed after 10 "
+                                      f"cuts of dt: {e}")
+                    return None
+                dt *= 0.5
+                continue
+            return _Step(info=info, prev=start, dt=dt_step, hit=hit, asked=dt)
+
+    def record(self, step):
+        """A step taken: counted, and its row of the histories."""
+        self.steps += 1
+        self.prev = step.prev
+        self._record(step.dt, step.info)
+
+    def _record(self, dt, info):
+        sim, hist = self.sim, self.hist
+        state = sim.state
+        z, w = apex(state)
+        e = sim.energies()
+        hist["time"].append(state.t)
         hist["apex_rise"].append(z)
         hist["apex_velocity"].append(w)
-        hist["cavity_pressure"].append(st.p1)
-        hist["cavity_volume"].append(2 * math.pi * st.V1)
+        hist["cavity_pressure"].append(state.p1)
+        hist["cavity_volume"].append(2 * math.pi * state.V1)
         for key, name in (("kinetic_energy", "kinetic"), ("elastic_energy", "elastic"),
                           ("gravity_energy", "gravity"), ("gas_work", "gas_work"),
                           ("ambient_work", "ambient_work"), ("plastic_dissipation", "plastic")):
             hist[key].append(2 * math.pi * e[name])
-        hist["volume"].append(st.space.volume())
-        hist["plastic_fraction"].append(float(st.yielding.mean()))
+        hist["volume"].append(state.space.volume())
+        hist["plastic_fraction"].append(float(state.yielding.mean()))
+        hist["dt"].append(dt)
+        hist["newton"].append(info["iterations"] if info is not None else 0)
+        hist["factorisations"].append(info["factorisations"] if info is not None else 0)
+        hist["wall"].append(_time.perf_counter() - self.t_start)
 
-    record(sim)
-    hist["dt"].append(0.0)
-    hist["newton"].append(0)
-    hist["factorisations"].append(0)
-    hist["wall"].append(_time.perf_counter() - t_start)
-    profiles = []
-    rise_levels = sorted(f * H for f in profile_rises)
-    times = sorted(set(float(t) for t in profile_times) | set(float(t) for t in frame_times))
-    frames = []
-    krise = 0
-    while times and times[0] <= sim.state.t:             # outputs at the start: the initial state
-        hit = times.pop(0)
-        if hit in [float(t) for t in frame_times]:
-            frames.append(_frame(sim.state))
-        if hit in [float(t) for t in profile_times]:
-            x, zz, _ = surface_profile(sim.state)
-            profiles.append(Profile(time=sim.state.t, rise=apex(sim.state)[0], label=f"t={hit:g}", x=x, z=zz))
-    # the first step: the surface moves about `motion` of an element under its velocity and
-    # the acceleration of the gas on the roof, a0 ~ p1 / (rho (H - r1))
-    h_min = _surface_size(sim.state)
-    a0 = p1_0 / (rho * (H - v["charge.cavity_radius"]))
-    d = motion * h_min
-    dt = 2 * d / (math.sqrt(2 * a0 * d) + 1e-300)
-    dt = min(dt, CAVITY_MOTION * motion * _boundary_time(sim.state, ("cavity",)))
-    outcome = None
-    steps = 0
-    remeshes = 0
-    fresh = mesh_quality(sim.state)
-    worst = fresh                  # the worst element quality met over the run (every step is checked)
-    cuts = 0
-    prev = None
-    good = (sim, sim.state, prev, steps, remeshes, len(profiles), len(frames), list(times), krise, len(notes))
-    interrupted = False
-    work_max = [0.0]
-    while outcome is None:
-        try:
-            # the last finished step: what an interrupt keeps
-            good = (sim, sim.state, prev, steps, remeshes, len(profiles), len(frames), list(times), krise, len(notes))
-            st = sim.state
-            z_now, w_now = apex(st)
-            if steps >= max_steps:
-                outcome = "step_limit"
-                notes.append(f"max_steps = {max_steps} reached at t = {st.t:.4g} s")
-                break
-            if st.t >= t_max:
-                outcome = "timeout"
-                notes.append(f"max_time = {t_max:.4g} s reached before breakdown")
-                break
-            dt_step = min(dt, t_max - st.t)
-            hit = None
-            if times and st.t + dt_step >= times[0] - 1e-15 * max(1.0, st.t):
-                dt_step = max(times[0] - st.t, 1e-9 * t_char)
-                hit = times.pop(0)
-            saved = sim.state
+    # -- the outputs (the controller owns the output times) ------------------------------------
+    def capture(self, step):
+        """The outputs of a step: a profile at each apex rise passed in it (interpolated between
+        the states before and after it), the profiles and frames at the output time it ends on,
+        and the progress line."""
+        prev, state = step.prev, self.sim.state
+        z_now = apex(prev)[0]
+        z_new = apex(state)[0]
+        levels = self.rise_levels
+        while self.krise < len(levels) and z_new >= levels[self.krise] > z_now - 1e-300:
+            s = (levels[self.krise] - z_now) / (z_new - z_now) if z_new > z_now else 1.0
+            label = profile_rises_label(levels[self.krise] / self.H)
+            self.profiles.append(_interp_profile(prev, state, s, self.H, label))
+            self.krise += 1
+        if step.hit is not None:
+            self._outputs_at(step.hit, state, z_new)
+        self.progress.update(z_new, state.t, self.steps, self.remeshes)
+
+    def _outputs_at(self, hit, state, rise):
+        """The profile and the frame asked for at the output time `hit` (the state's time)."""
+        if hit in self.profile_times:
+            x, z, _ = surface_profile(state)
+            self.profiles.append(Profile(time=state.t, rise=rise, label=f"t={hit:g}", x=x, z=z))
+        if hit in self.frame_times:
+            self.frames.append(_frame(state))
+
+    # -- the ends (pyro2's finished) ------------------------------------------------------------
+    def finished(self):
+        """max_steps taken or max_time reached: the outcome (with a note), else None."""
+        t = self.sim.state.t
+        if self.steps >= self.max_steps:
+            self.outcome = "step_limit"
+            self.notes.append(f"max_steps = {self.max_steps} reached at t = {t:.4g} s")
+        elif t >= self.t_max:
+            self.outcome = "timeout"
+            self.notes.append(f"max_time = {self.t_max:.4g} s reached before breakdown")
+        return self.outcome
+
+    def off_budget(self):
+        """The energy budget at the last step, |gas + ambient work - (kinetic + elastic + gravity
+        + plastic dissipation)|, off by more than ENERGY_LIMIT of the largest work done so far
+        (after the first 10 steps): the outcome "failed" (with a note), else None."""
+        hist = self.hist
+        lhs = hist["gas_work"][-1] + hist["ambient_work"][-1]
+        rhs = hist["kinetic_energy"][-1] - hist["kinetic_energy"][0] + hist["elastic_energy"][-1] \
+            + hist["gravity_energy"][-1] + hist["plastic_dissipation"][-1]
+        self.work_max = max(self.work_max, abs(lhs))
+        off, work = abs(lhs - rhs), max(self.work_max, 1e-300)
+        if off > ENERGY_LIMIT * work and self.steps > 10:
+            self.outcome = "failed"
+            self.notes.append(f"the energy budget is off by {100 * off / work:.0f}% of the work done at "
+                              f"t = {self.sim.state.t:.6g} s (step {self.steps}, {self.remeshes} remeshes): "
+                              f"the mesh no longer carries the flow")
+        return self.outcome
+
+    def dome_done(self):
+        """The apex at the breakdown rise ("breakdown"), or falling back after the first two
+        steps ("camouflet"): the outcome, else None."""
+        z, w = apex(self.sim.state)
+        if z >= self.rise_break:
+            self.outcome = "breakdown"
+        elif w <= 0.0 and self.steps > 2:
+            self.outcome = "camouflet"
+        return self.outcome
+
+    # -- the mesh ---------------------------------------------------------------------------------
+    def remesh_if_needed(self):
+        """A new mesh of the current domain when the elements' quality drops below the bounds and
+        well below what the current mesh had when it was new; if remeshing fails the run goes
+        on on the old mesh without remeshing again, and says so."""
+        state = self.sim.state
+        ang, ratio = mesh_quality(state)
+        self.worst = (min(self.worst[0], ang), min(self.worst[1], ratio))
+        if ((ang < self.remesh_angle and ang < 0.7 * self.fresh[0])
+                or (ratio < self.remesh_ratio and ratio < 0.7 * self.fresh[1])):
             try:
-                info = sim.step(dt_step)
-            except StepFailed as e:
-                sim.state = saved
-                cuts += 1
-                if cuts > 10:
-                    outcome = "failed"
-                    notes.append(f"the step at t = {st.t:.6g} s (step {steps + 1}) failed after 10 cuts of dt: {e}")
-                    break
-                dt *= 0.5
-                if hit is not None:
-                    times.insert(0, hit)
-                continue
-            cuts = 0
-            steps += 1
-            prev = saved
-            record(sim)
-            hist["dt"].append(dt_step)
-            hist["newton"].append(info["iterations"])
-            hist["factorisations"].append(info["factorisations"])
-            hist["wall"].append(_time.perf_counter() - t_start)
-            stn = sim.state
-            off, work = _energy_off(hist, work_max)
-            if off > ENERGY_LIMIT * work and steps > 10:
-                outcome = "failed"
-                notes.append(f"the energy budget is off by {100 * off / work:.0f}% of the work done at t = {stn.t:.6g} s "
-                             f"(step {steps}, {remeshes} remeshes): the mesh no longer carries the flow")
-                break
-            z_new, w_new = apex(stn)
-            # outputs at apex rises and times
-            while krise < len(rise_levels) and z_new >= rise_levels[krise] > z_now - 1e-300:
-                s_ = (rise_levels[krise] - z_now) / (z_new - z_now) if z_new > z_now else 1.0
-                profiles.append(_interp_profile(prev, stn, s_, H, f"{profile_rises_label(rise_levels[krise] / H)}"))
-                krise += 1
-            if hit is not None:
-                if hit in [float(t) for t in profile_times]:
-                    x, zz, _ = surface_profile(stn)
-                    profiles.append(Profile(time=stn.t, rise=z_new, label=f"t={hit:g}", x=x, z=zz))
-                if hit in [float(t) for t in frame_times]:
-                    frames.append(_frame(stn))
-            prog.update(z_new, stn.t, steps, remeshes)
-            if z_new >= rise_break:
-                outcome = "breakdown"
-                break
-            if w_new <= 0.0 and steps > 2:
-                outcome = "camouflet"
-                break
-            # the next step: no node of the ground surface moves more than `motion` of the length
-            # of its edges, nor a node of the cavity wall more than CAVITY_MOTION x that
-            # (benchmarks/fem2d_timestep.py)
-            lim = motion * min(_boundary_time(stn, ("surface",)), CAVITY_MOTION * _boundary_time(stn, ("cavity",)))
-            grow = 1.25 if info["iterations"] <= 10 else (1.0 if info["iterations"] <= 15 else 0.7)
-            dt = min(lim, grow * dt_step if hit is None else max(dt, dt_step))
-            # a new mesh when the elements' quality drops below the bounds and well below what a
-            # fresh mesh of the current domain had
-            ang, ratio = mesh_quality(stn)
-            worst = (min(worst[0], ang), min(worst[1], ratio))
-            if (ang < remesh_angle and ang < 0.7 * fresh[0]) or (ratio < remesh_ratio and ratio < 0.7 * fresh[1]):
-                try:
-                    sim = _remesh(sim, spec, preset)
-                    fresh = mesh_quality(sim.state)
-                    remeshes += 1
-                except Exception as e:                      # keep going on the old mesh, say so
-                    notes.append(f"remeshing failed at t = {stn.t:.4g} s ({e}); continuing on the old mesh")
-                    remesh_angle = -1.0
-                    remesh_ratio = -1.0
-        except KeyboardInterrupt:
-            sim, sim.state, prev, steps, remeshes, n_prof, n_fr, times, krise, n_notes = good
-            del profiles[n_prof:], frames[n_fr:], notes[n_notes:]
-            for key in hist:
-                del hist[key][steps + 1:]
-            outcome = "interrupted"
-            interrupted = True
-            notes.append(f"interrupted at t = {sim.state.t:.6g} s after {steps} steps; the last finished step kept")
-    prog.close()
-    st = sim.state
-    H_ = H
-    res = _finish(scene, sim, prev, outcome, rise_break, hist, profiles, frames, notes, resolution, steps,
-                  remeshes, vol0, t_start, H_)
-    res.min_angle_deg, res.min_jacobian_ratio = float(worst[0]), float(worst[1])
-    if interrupted:
-        raise Interrupted(res)
-    return res
+                self.sim = _remesh(self.sim, self.spec, self.preset)
+                self.fresh = mesh_quality(self.sim.state)
+                self.remeshes += 1
+            except Exception as e:
+                self.notes.append(f"remeshing failed at t = {state.t:.4g} s ({e}); continuing on the old mesh")
+                self.remesh_angle = -1.0
+                self.remesh_ratio = -1.0
 
+    # -- interrupts -------------------------------------------------------------------------------
+    def snapshot(self):
+        return _Snapshot(sim=self.sim, state=self.sim.state, prev=self.prev, steps=self.steps,
+                         remeshes=self.remeshes, n_profiles=len(self.profiles), n_frames=len(self.frames),
+                         n_notes=len(self.notes), times=tuple(self.times), krise=self.krise)
 
-def _energy_off(hist, work_max):
-    """The energy budget at the last step: |gas + ambient work - (kinetic + elastic + gravity +
-    plastic dissipation)| and the largest work done so far (kept in work_max[0])."""
-    lhs = hist["gas_work"][-1] + hist["ambient_work"][-1]
-    rhs = hist["kinetic_energy"][-1] - hist["kinetic_energy"][0] + hist["elastic_energy"][-1] \
-        + hist["gravity_energy"][-1] + hist["plastic_dissipation"][-1]
-    work_max[0] = max(work_max[0], abs(lhs))
-    return abs(lhs - rhs), max(work_max[0], 1e-300)
+    def restore(self, snap):
+        """Back to a snapshot after Ctrl-C (or SIGTERM): the outcome "interrupted", with a note."""
+        self.sim = snap.sim
+        self.sim.state = snap.state
+        self.prev = snap.prev
+        self.steps, self.remeshes = snap.steps, snap.remeshes
+        del self.profiles[snap.n_profiles:], self.frames[snap.n_frames:], self.notes[snap.n_notes:]
+        self.times = list(snap.times)
+        self.krise = snap.krise
+        for key in self.hist:
+            del self.hist[key][self.steps + 1:]
+        self.outcome = "interrupted"
+        self.notes.append(f"interrupted at t = {self.sim.state.t:.6g} s after {self.steps} steps; "
+                          f"the last finished step kept")
 
+    # -- the result ---------------------------------------------------------------------------------
+    def finish(self):
+        """The FemResult of the run as it ended: at breakdown the crater by the ballistic stage."""
+        self.progress.close()
+        values = self.scene.values
+        state = self.sim.state
+        hist = {key: np.array(val) for key, val in self.hist.items()}
+        t_end, z_end, w_end = self._end_point(hist)
+        res = FemResult(outcome="ejection" if self.outcome == "breakdown" else self.outcome, crater_radius=0.0,
+                        crater_radius_final=0.0, breakdown_time=float(t_end), apex_velocity=float(w_end),
+                        apex_rise=float(z_end), theta_plus=0.0,
+                        resolution=self.resolution if isinstance(self.resolution, str) else "custom",
+                        dofs=state.space.ub.N + state.space.pb.N, steps=self.steps, remeshes=self.remeshes,
+                        wall_time=0.0, volume_drift=float(state.space.volume() / self.vol0 - 1.0),
+                        energy_error=_energy_error(hist), cavity_pressure=float(state.p1),
+                        cavity_volume=float(2 * math.pi * state.V1), history=hist, profiles=self.profiles,
+                        frames=self.frames, notes=self.notes, scene=self.scene)
+        if self.outcome == "breakdown":
+            self._crater(res, state, values)
+        res.breakdown_mesh = state.space.mesh
+        res.breakdown_fields = _frame(state)
+        res.wall_time = _time.perf_counter() - self.t_start
+        res.min_angle_deg, res.min_jacobian_ratio = float(self.worst[0]), float(self.worst[1])
+        return res
 
-def profile_rises_label(f):
-    for frac, lab in ((1 / 6, "H/6"), (1 / 3, "H/3"), (1 / 2, "H/2")):
-        if abs(f - frac) < 1e-9:
-            return lab
-    return f"{f:g}H"
+    def _end_point(self, hist):
+        """Time, apex rise and apex velocity at the end: at breakdown interpolated to the
+        breakdown rise between the last two states, else the last state's."""
+        state = self.sim.state
+        t_end = state.t
+        z_end, w_end = apex(state)
+        if self.outcome == "breakdown" and self.prev is not None:
+            z_prev = hist["apex_rise"][-2]
+            s = (self.rise_break - z_prev) / (z_end - z_prev) if z_end > z_prev else 1.0
+            t_end = hist["time"][-2] + s * (state.t - hist["time"][-2])
+            w_end = hist["apex_velocity"][-2] + s * (w_end - hist["apex_velocity"][-2])
+            z_end = self.rise_break
+        return t_end, z_end, w_end
 
-
-def _surface_speed(st):
-    ub = st.space.ub
-    d = ub.get_dofs("surface")
-    rd, zd = d.all("u^1"), d.all("u^2")
-    return float(np.max(np.hypot(st.v[rd], st.v[zd])))
-
-
-def _boundary_time(st, names=("surface", "cavity")):
-    """min over the edges of these boundaries of length / speed of its end nodes."""
-    m = st.space.mesh
-    ub = st.space.ub
-    out = np.inf
-    for name in names:
-        f = m.boundaries[name]
-        e = m.facets[:, f]
-        L = np.hypot(*(m.doflocs[:, e[1]] - m.doflocs[:, e[0]]))
-        nd = ub.nodal_dofs
-        sp = np.maximum(np.hypot(st.v[nd[0, e[0]]], st.v[nd[1, e[0]]]), np.hypot(st.v[nd[0, e[1]]], st.v[nd[1, e[1]]]))
-        out = min(out, float(np.min(L / np.maximum(sp, 1e-300))))
-    return out
-
-
-def _surface_size(st):
-    m = st.space.mesh
-    f = m.boundaries["surface"]
-    e = m.facets[:, f]
-    p = m.doflocs
-    return float(np.min(np.hypot(*(p[:, e[1]] - p[:, e[0]]))))
-
-
-def _interp_profile(a, b, s, H, label):
-    xa, za, _ = surface_profile(a.state if hasattr(a, "state") else a)
-    xb, zb, _ = surface_profile(b)
-    if xa.shape != xb.shape:            # a remesh between: take the later one
-        xa, za = xb, zb
-    x = xa + s * (xb - xa)
-    z = za + s * (zb - za)
-    t = a.t + s * (b.t - a.t)
-    return Profile(time=float(t), rise=float(z[0]), label=label, x=x, z=z)
-
-
-def _frame(st):
-    """The fields of a state for a VTK frame (copied)."""
-    sp_ = st.space
-    s2 = np.einsum("ieq,ieq->eq", st.s, st.s)
-    return dict(time=st.t, doflocs=sp_.mesh.doflocs.copy(), t=sp_.mesh.t.copy(), ub_nodal=sp_.ub.nodal_dofs.copy(),
-                ub_facet=sp_.ub.facet_dofs.copy(), v=st.v.copy(), X0=st.X0.copy(), p=st.p.copy(),
-                tau=np.sqrt(s2 / 2).mean(axis=1), gp=st.gp.mean(axis=1), yielding=st.yielding.mean(axis=1))
-
-
-def _remesh(sim, spec, preset):
-    from .remesh import remesh
-    return remesh(sim, spec, preset)
-
-
-def _finish(scene, sim, prev, outcome, rise_break, hist, profiles, frames, notes, resolution, steps, remeshes,
-            vol0, t_start, H):
-    v = scene.values
-    st = sim.state
-    hist = {k: np.array(val) for k, val in hist.items()}
-    t_end = st.t
-    z_end, w_end = apex(st)
-    if outcome == "breakdown" and prev is not None:
-        # interpolate the breakdown instant between the last two states
-        z_prev = hist["apex_rise"][-2]
-        s_ = (rise_break - z_prev) / (z_end - z_prev) if z_end > z_prev else 1.0
-        t_end = hist["time"][-2] + s_ * (st.t - hist["time"][-2])
-        w_end = hist["apex_velocity"][-2] + s_ * (w_end - hist["apex_velocity"][-2])
-        z_end = rise_break
-    res = FemResult(outcome="ejection" if outcome == "breakdown" else outcome, crater_radius=0.0,
-                    crater_radius_final=0.0, breakdown_time=float(t_end), apex_velocity=float(w_end),
-                    apex_rise=float(z_end), theta_plus=0.0, resolution=resolution if isinstance(resolution, str) else "custom",
-                    dofs=st.space.ub.N + st.space.pb.N, steps=steps, remeshes=remeshes, wall_time=0.0,
-                    volume_drift=float(st.space.volume() / vol0 - 1.0), energy_error=0.0,
-                    cavity_pressure=float(st.p1), cavity_volume=float(2 * math.pi * st.V1), history=hist,
-                    profiles=profiles, frames=frames, notes=notes, scene=scene)
-    # the energy budget: gas work + ambient work = kinetic + elastic + gravity + plastic dissipation
-    lhs = hist["gas_work"] + hist["ambient_work"]
-    rhs = hist["kinetic_energy"] - hist["kinetic_energy"][0] + hist["elastic_energy"] + hist["gravity_energy"] \
-        + hist["plastic_dissipation"]
-    scale = max(float(np.max(np.abs(lhs))), 1e-300)
-    res.energy_error = float(np.max(np.abs(lhs - rhs)) / scale)
-    if outcome == "breakdown":
+    def _crater(self, res, state, values):
+        """The ballistic stage (radial.ballistics) on the material at breakdown grouped into
+        rays, (5.1) on each ray's centre of mass: theta+, R+ and the slope correction; then the
+        heap from every piece of material inside theta+ that is thrown out."""
+        H = self.H
         theta_max = math.radians(89.9)
-        n_bins = 4 * PRESETS["coarse"]["n_up"] if not isinstance(resolution, str) else 2 * PRESETS[resolution]["n_up"]
-        rays = material_rays(st, H, v["medium.density"], n_bins, theta_max)
+        resolution = self.resolution
+        n_bins = (4 * PRESETS["coarse"]["n_up"] if not isinstance(resolution, str)
+                  else 2 * PRESETS[resolution]["n_up"])
+        rays = material_rays(state, H, values["medium.density"], n_bins, theta_max)
         ok = rays["mass"] > 0
         b = ballistic_stage(rays["angle"][ok], rays["x"][ok], rays["z"][ok], rays["u"][ok], rays["w"][ok],
-                            rays["mass"][ok], H=H, g=v["ambient.gravity"], friction=v["medium.friction"],
-                            rho1=v["medium.heap_density"], heap=False)
+                            rays["mass"][ok], H=H, g=values["ambient.gravity"], friction=values["medium.friction"],
+                            rho1=values["medium.heap_density"], heap=False)
         res.theta_plus = b.theta_plus
         res.crater_radius = b.crater_radius
         res.crater_radius_final = b.crater_radius_final
@@ -616,15 +668,114 @@ def _finish(scene, sim, prev, outcome, rise_break, hist, profiles, frames, notes
         # the heap: every piece of material inside theta+ that is thrown out lands on its own
         P = rays["points"]
         inside = P["angle"] <= b.theta_plus
-        pb_ = ballistic_stage(P["angle"][inside], P["x"][inside], P["z"][inside], P["u"][inside], P["w"][inside],
-                              P["mass"][inside], H=H, g=v["ambient.gravity"], friction=v["medium.friction"],
-                              rho1=v["medium.heap_density"], heap=True, segments=False,
-                              heap_bins=HEAP_BINS)
-        res.heap_x, res.heap_h, res.heap_edges = pb_.heap_x, pb_.heap_h, pb_.heap_edges
-        res.ejected_mass = float(np.sum(P["mass"][inside][pb_.ejected]))
-    elif outcome == "camouflet":
-        res.crater_radius = res.crater_radius_final = 0.0
-    res.breakdown_mesh = st.space.mesh
-    res.breakdown_fields = _frame(st)
-    res.wall_time = _time.perf_counter() - t_start
-    return res
+        heap = ballistic_stage(P["angle"][inside], P["x"][inside], P["z"][inside], P["u"][inside], P["w"][inside],
+                               P["mass"][inside], H=H, g=values["ambient.gravity"], friction=values["medium.friction"],
+                               rho1=values["medium.heap_density"], heap=True, segments=False, heap_bins=HEAP_BINS)
+        res.heap_x, res.heap_h, res.heap_edges = heap.heap_x, heap.heap_h, heap.heap_edges
+        res.ejected_mass = float(np.sum(P["mass"][inside][heap.ejected]))
+
+
+def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
+          frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
+          motion=0.05, damping=0.0):
+    """Run the finite-element reference on a scene (a Scene, a shipped name or a path).
+
+    resolution: "coarse", "medium" or "fine" (PRESETS). motion: largest move of the surface in
+    a step, as a fraction of the smallest element size at the surface. Returns a FemResult;
+    Ctrl-C (KeyboardInterrupt) raises Interrupted carrying the result to the last finished step."""
+    run = DomeRun(scene, resolution, profile_rises=profile_rises, profile_times=profile_times,
+                  frame_times=frame_times, progress=progress, far=far, max_steps=max_steps,
+                  remesh_angle=remesh_angle, remesh_ratio=remesh_ratio, motion=motion, damping=damping)
+    dt = run.first_dt()
+    snap = run.snapshot()
+    while run.outcome is None:
+        try:
+            snap = run.snapshot()               # the last finished step: what an interrupt keeps
+            if run.finished():                  # max_steps or max_time
+                break
+            step = run.try_step(dt)             # cut and retried; None: it failed
+            if step is None:
+                break
+            run.record(step)
+            if run.off_budget():                # the energy budget: failed
+                break
+            run.capture(step)
+            if run.dome_done():                 # breakdown or camouflet
+                break
+            dt = run.next_dt(step)
+            run.remesh_if_needed()
+        except KeyboardInterrupt:
+            run.restore(snap)
+    result = run.finish()
+    if run.outcome == "interrupted":
+        raise Interrupted(result)
+    return result
+
+
+def _energy_error(hist):
+    """The energy budget over the run: max |gas work + ambient work - (kinetic + elastic +
+    gravity + plastic dissipation)| / max |gas work + ambient work|."""
+    lhs = hist["gas_work"] + hist["ambient_work"]
+    rhs = hist["kinetic_energy"] - hist["kinetic_energy"][0] + hist["elastic_energy"] + hist["gravity_energy"] \
+        + hist["plastic_dissipation"]
+    scale = max(float(np.max(np.abs(lhs))), 1e-300)
+    return float(np.max(np.abs(lhs - rhs)) / scale)
+
+
+def profile_rises_label(f):
+    for frac, lab in ((1 / 6, "H/6"), (1 / 3, "H/3"), (1 / 2, "H/2")):
+        if abs(f - frac) < 1e-9:
+            return lab
+    return f"{f:g}H"
+
+
+def _boundary_time(state, names=("surface", "cavity")):
+    """min over the edges of these boundaries of length / speed of its end nodes."""
+    m = state.space.mesh
+    ub = state.space.ub
+    out = np.inf
+    for name in names:
+        f = m.boundaries[name]
+        e = m.facets[:, f]
+        L = np.hypot(*(m.doflocs[:, e[1]] - m.doflocs[:, e[0]]))
+        nd = ub.nodal_dofs
+        v = state.v
+        speed = np.maximum(np.hypot(v[nd[0, e[0]]], v[nd[1, e[0]]]), np.hypot(v[nd[0, e[1]]], v[nd[1, e[1]]]))
+        out = min(out, float(np.min(L / np.maximum(speed, 1e-300))))
+    return out
+
+
+def _surface_size(state):
+    """The shortest edge of the ground surface."""
+    m = state.space.mesh
+    f = m.boundaries["surface"]
+    e = m.facets[:, f]
+    p = m.doflocs
+    return float(np.min(np.hypot(*(p[:, e[1]] - p[:, e[0]]))))
+
+
+def _interp_profile(a, b, s, H, label):
+    """The surface profile a fraction s of the way from state a to state b."""
+    xa, za, _ = surface_profile(a)
+    xb, zb, _ = surface_profile(b)
+    if xa.shape != xb.shape:            # a remesh between: take the later one
+        xa, za = xb, zb
+    x = xa + s * (xb - xa)
+    z = za + s * (zb - za)
+    t = a.t + s * (b.t - a.t)
+    return Profile(time=float(t), rise=float(z[0]), label=label, x=x, z=z)
+
+
+def _frame(state):
+    """The fields of a state for a VTK frame (copied)."""
+    space = state.space
+    s2 = np.einsum("ieq,ieq->eq", state.s, state.s)
+    return dict(time=state.t, doflocs=space.mesh.doflocs.copy(), t=space.mesh.t.copy(),
+                ub_nodal=space.ub.nodal_dofs.copy(), ub_facet=space.ub.facet_dofs.copy(), v=state.v.copy(),
+                X0=state.X0.copy(), p=state.p.copy(), tau=np.sqrt(s2 / 2).mean(axis=1), gp=state.gp.mean(axis=1),
+                yielding=state.yielding.mean(axis=1))
+
+
+def _remesh(sim, spec, preset):
+    from .remesh import remesh
+    return remesh(sim, spec, preset)
