@@ -16,12 +16,19 @@ from __future__ import annotations
 
 import numpy as np
 
-# 3-point Gauss-Legendre on [0, 1]
-_GS = 0.5 + 0.5 * np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)])
-_GW = np.array([5.0, 8.0, 5.0]) / 18.0
-# quadratic shape functions on [0, 1] for the nodes (start, end, middle), and their derivatives
-_N = np.array([(1 - _GS) * (1 - 2 * _GS), _GS * (2 * _GS - 1), 4 * _GS * (1 - _GS)])       # (3 nodes, 3 qp)
-_DN = np.array([4 * _GS - 3, 4 * _GS - 1, 4 - 8 * _GS])
+
+def _quadratic_shapes(s):
+    """The quadratic shape functions of a facet's nodes (start, end, middle) at s in [0, 1],
+    and their derivatives d/ds: two arrays (3 nodes, len(s))."""
+    return (np.array([(1 - s) * (1 - 2 * s), s * (2 * s - 1), 4 * s * (1 - s)]),
+            np.array([4 * s - 3, 4 * s - 1, 4 - 8 * s]))
+
+
+# the facet rule (also fem2d.remesh's): 3-point Gauss-Legendre on [0, 1], the shape functions
+# and their derivatives at its points
+GAUSS_POINTS = 0.5 + 0.5 * np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)])
+GAUSS_WEIGHTS = np.array([5.0, 8.0, 5.0]) / 18.0
+SHAPE, SHAPE_DS = _quadratic_shapes(GAUSS_POINTS)
 
 
 def oriented_facets(mesh, facets):
@@ -52,13 +59,13 @@ def volume_functional(r, z, order=2):
     """W / 2 pi = -(1/2) int r^2 dz summed over quadratic facets; r, z: (3, nf) node coordinates
     (start, end, middle). Returns W, dW (2, 3, nf) [d/dr, d/dz] and, with order=2, the Hessian
     blocks H_rr (3, 3, nf) and H_rz (3, 3, nf) (H_zz = 0)."""
-    rq = np.einsum("kq,kf->qf", _N, r)          # r at the Gauss points
-    zq = np.einsum("kq,kf->qf", _DN, z)         # dz/ds
-    W = -0.5 * np.einsum("q,qf->", _GW, rq * rq * zq)
-    dWr = -np.einsum("q,kq,qf->kf", _GW, _N, rq * zq)
-    dWz = -0.5 * np.einsum("q,kq,qf->kf", _GW, _DN, rq * rq)
+    rq = np.einsum("kq,kf->qf", SHAPE, r)          # r at the Gauss points
+    zq = np.einsum("kq,kf->qf", SHAPE_DS, z)       # dz/ds
+    W = -0.5 * np.einsum("q,qf->", GAUSS_WEIGHTS, rq * rq * zq)
+    dWr = -np.einsum("q,kq,qf->kf", GAUSS_WEIGHTS, SHAPE, rq * zq)
+    dWz = -0.5 * np.einsum("q,kq,qf->kf", GAUSS_WEIGHTS, SHAPE_DS, rq * rq)
     if order < 2:
         return W, np.array([dWr, dWz])
-    Hrr = -np.einsum("q,kq,lq,qf->klf", _GW, _N, _N, zq)
-    Hrz = -np.einsum("q,kq,lq,qf->klf", _GW, _N, _DN, rq)
+    Hrr = -np.einsum("q,kq,lq,qf->klf", GAUSS_WEIGHTS, SHAPE, SHAPE, zq)
+    Hrz = -np.einsum("q,kq,lq,qf->klf", GAUSS_WEIGHTS, SHAPE, SHAPE_DS, rq)
     return W, np.array([dWr, dWz]), Hrr, Hrz

@@ -76,14 +76,14 @@ def jacobian_ratio(m2):
 def _edge_volumes(dl, start, end, mid):
     """-(1/2) int r^2 dz along each quadratic edge (start, end, mid node positions), and its
     derivative with respect to the mid node's position (2, nf)."""
-    from .boundary import _DN, _GW, _N
+    from .boundary import GAUSS_WEIGHTS, SHAPE, SHAPE_DS
     r = np.array([dl[0, start], dl[0, end], dl[0, mid]])
     z = np.array([dl[1, start], dl[1, end], dl[1, mid]])
-    rq = np.einsum("kq,kf->qf", _N, r)
-    zq = np.einsum("kq,kf->qf", _DN, z)
-    W = -0.5 * np.einsum("q,qf->f", _GW, rq * rq * zq)
-    dr = -np.einsum("q,q,qf->f", _GW, _N[2], rq * zq)
-    dz = -0.5 * np.einsum("q,q,qf->f", _GW, _DN[2], rq * rq)
+    rq = np.einsum("kq,kf->qf", SHAPE, r)
+    zq = np.einsum("kq,kf->qf", SHAPE_DS, z)
+    W = -0.5 * np.einsum("q,qf->f", GAUSS_WEIGHTS, rq * rq * zq)
+    dr = -np.einsum("q,q,qf->f", GAUSS_WEIGHTS, SHAPE[2], rq * zq)
+    dz = -0.5 * np.einsum("q,q,qf->f", GAUSS_WEIGHTS, SHAPE_DS[2], rq * rq)
     return W, np.array([dr, dz])
 
 
