@@ -36,17 +36,17 @@ def remesh(sim, spec, preset, n_rays=720):
     """A Simulation on a new mesh of sim's current domain (spec: the undeformed RayMeshSpec)."""
     H, Rf = spec.H, spec.Rf
     c = np.array([0.0, -H])
-    sp_ = sim.state.space
+    space = sim.state.space
     theta_s = spec.theta_s
     nu = max(8, int(round(n_rays * theta_s / math.pi)))
     th = np.concatenate([np.linspace(0.0, theta_s, nu + 1), np.linspace(theta_s, math.pi, n_rays - nu + 1)[1:]])
     th[0], th[-1] = 0.0, math.pi
     i_corner = nu
-    cav = boundary_samples(sp_, "cavity")
+    cav = boundary_samples(space, "cavity")
     ang = np.arctan2(cav[0], cav[1] - c[1])
     cav = cav[:, np.argsort(ang)]
     inner = distances_along_rays(c, th, cav, multiple="nearest")
-    surf = boundary_samples(sp_, "surface")
+    surf = boundary_samples(space, "surface")
     surf = surf[:, np.argsort(np.arctan2(surf[0], surf[1] - c[1]))]
     outer = np.full(th.size, Rf)
     outer[: i_corner + 1] = distances_along_rays(c, th[: i_corner + 1], surf, multiple="farthest")
@@ -54,10 +54,10 @@ def remesh(sim, spec, preset, n_rays=720):
     rm = ray_mesh_from_curves(c, th, inner, outer, preset["n_r"], i_corner=i_corner,
                               n_theta_up=preset["n_up"], n_theta_down=preset["n_down"], far_radius=Rf,
                               max_growth=spec.max_growth)
-    m2 = conserve_volume(rm.quadratic(), sp_, c)
+    m2 = conserve_volume(rm.quadratic(), space, c)
     m2, held = valid_quadratic(rm, m2)
     if held.size:                 # the edges pulled towards their chords keep their shape; the
-        m2 = conserve_volume(m2, sp_, c, held=held)        # others make up their volume
+        m2 = conserve_volume(m2, space, c, held=held)        # others make up their volume
         m2, _ = valid_quadratic(rm, m2)
     return sim.remeshed(m2)
 

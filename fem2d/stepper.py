@@ -278,7 +278,7 @@ class Simulation:
     steps, newton_iterations, factorisations, time_linear and time_assembly (s).
 
     Simulation(mesh, setup, velocity) starts from rest (or the velocity fn(r, z)) at t = 0;
-    Simulation(mesh, setup, state=st) goes on from a state built on that mesh (remeshed())."""
+    Simulation(mesh, setup, state=st) goes on from a state st built on that mesh (remeshed())."""
 
     def __init__(self, mesh, setup: Setup, velocity=None, *, state=None):
         self.setup = setup
@@ -339,13 +339,13 @@ class Simulation:
             state.rdev = self._evaluate(state, x0, 1.0, tangent=False).r_new
         return state
 
-    def _rest_force(self, st):
-        """r at the state itself (du = 0): deviator, gravity and loads at time st.t."""
-        space = st.space
-        P0 = piola(st.s, np.zeros((5,) + space.r.shape))[0]
+    def _rest_force(self, state):
+        """r at the state itself (du = 0): deviator, gravity and loads at its time."""
+        space = state.space
+        P0 = piola(state.s, np.zeros((5,) + space.r.shape))[0]
         f = np.bincount(space.edofs.ravel(), weights=np.einsum("ajeq,aeq,eq->je", space.B, P0, space.w).ravel(),
                         minlength=space.ub.N)
-        Rl = self._loads(st, np.zeros(space.ub.N), st.t, st.p1, hessians=False)[0]
+        Rl = self._loads(state, np.zeros(space.ub.N), state.t, state.p1, hessians=False)[0]
         return f + self._gravity_vector(space) + Rl
 
     # -- pieces of the residual --------------------------------------------------------------
@@ -357,14 +357,14 @@ class Simulation:
         b[1] = su.material.density * su.gravity
         return space.load_vector(b)
 
-    def _loads(self, st, du, t, p1, hessians=True):
+    def _loads(self, state, du, t, p1, hessians=True):
         """Pressure loads at the end-of-step geometry: residual part, Hessian blocks, d(V1)/du."""
         su = self.setup
-        X = dof_positions(st.space) + du
-        R = np.zeros(st.space.ub.N)
+        X = dof_positions(state.space) + du
+        R = np.zeros(state.space.ub.N)
         hess, W, dWcav = [], {}, None
-        for name in st.pattern.names:
-            rd, zd = st.pattern.pieces[name]
+        for name in state.pattern.names:
+            rd, zd = state.pattern.pieces[name]
             Wv, dW, Hrr, Hrz = volume_functional(X[rd], X[zd])
             W[name] = Wv
             if su.gas and name == su.gas[0]:
@@ -383,15 +383,15 @@ class Simulation:
                 hess.append(-p_load * H6)
         return R, hess, W, dWcav
 
-    def _potentials(self, st):
+    def _potentials(self, state):
         """Gravity potential and kinetic and elastic energy of a state (per radian)."""
         su = self.setup
-        space = st.space
+        space = state.space
         rho = su.material.density
         Epot = rho * su.gravity * float(np.sum(space.z * space.w))
-        vq = space.vec_of(st.v)
+        vq = space.vec_of(state.v)
         Ekin = 0.5 * rho * float(np.sum((vq ** 2).sum(0) * space.w))
-        Eel = float(np.sum(np.einsum("ieq,ieq->eq", st.s, st.s) * space.w)) / (4.0 * su.material.shear_modulus)
+        Eel = float(np.sum(np.einsum("ieq,ieq->eq", state.s, state.s) * space.w)) / (4.0 * su.material.shear_modulus)
         return dict(gravity=Epot, kinetic=Ekin, elastic=Eel)
 
     # -- one step ------------------------------------------------------------------------------
@@ -407,10 +407,10 @@ class Simulation:
 
     def _step(self, dt):
         t0 = _time.perf_counter()
-        st = self.state
-        newton = self._newton(st, dt)
+        state = self.state
+        newton = self._newton(state, dt)
         self.factorisations += newton.factorisations
-        new, detmin = self._accept(st, dt, newton.x, newton.evaluation)
+        new, detmin = self._accept(state, dt, newton.x, newton.evaluation)
         self.state = new
         iterations = len(newton.residuals) - 1
         self.steps += 1
@@ -420,28 +420,28 @@ class Simulation:
         return dict(iterations=iterations, factorisations=newton.factorisations, residuals=newton.residuals,
                     min_det=detmin, steps=newton.line_search)
 
-    def _newton(self, st, dt):
-        """Newton's iteration of a step from st, from the predictor du = dt v + dt^2 a / 2, with
-        a kept factorisation: the tangent is factorised again only when the residual falls by
+    def _newton(self, state, dt):
+        """Newton's iteration of a step of dt from `state`, from the predictor du = dt v + dt^2 a / 2,
+        with a kept factorisation: the tangent is factorised again only when the residual falls by
         less than a factor `reuse_rate` in an iteration (or grows). The kept factorisation
         survives a change of dt (the tangent's 1 / dt^2 term): the convergence rate decides when
         it is too far off. A fresh Newton step that does not reduce the residual backtracks.
         Raises StepFailed when it does not converge in max_iter iterations."""
         su = self.setup
-        pat = st.pattern
+        pat = state.pattern
         Nu = pat.Nu
         free = pat.free
         if su.dynamic:
-            du0 = dt * st.v + 0.5 * dt * dt * st.a              # predictor
+            du0 = dt * state.v + 0.5 * dt * dt * state.a              # predictor
         else:
             du0 = np.zeros(Nu)
         du0[~free[:Nu]] = 0.0
-        x = np.concatenate([du0, st.p, [st.p1] if su.gas else []])
+        x = np.concatenate([du0, state.p, [state.p1] if su.gas else []])
         residuals, line_search = [], []
         lin_time = 0.0
         lin = self.linear
         fresh = lin.lu is None or not su.reuse_factor
-        current = self._evaluate(st, x, dt, tangent=fresh)
+        current = self._evaluate(state, x, dt, tangent=fresh)
         nfact = 0
         for it in range(su.max_iter):
             residuals.append(current.res)
@@ -455,9 +455,9 @@ class Simulation:
             dx[free] = lin.solve(-current.R[free])
             lin_time += _time.perf_counter() - tl
             if not np.all(np.isfinite(dx)):
-                raise StepFailed(f"t = {st.t:.6g} s: the linear solve gave non-finite values")
+                raise StepFailed(f"t = {state.t:.6g} s: the linear solve gave non-finite values")
             x_trial = x + dx
-            trial = self._evaluate(st, x_trial, dt, tangent=False)
+            trial = self._evaluate(state, x_trial, dt, tangent=False)
             rate = _residual_size(trial.res, su) / max(_residual_size(current.res, su), 1e-300)
             if rate > 1.0 and not fresh:
                 fresh = True            # the kept tangent is too old: refactorise, same x
@@ -465,7 +465,7 @@ class Simulation:
             if rate > 1.0:              # a fresh Newton step that does not help: backtrack
                 lam = 0.5
                 while lam > 1.0 / 16:
-                    trial = self._evaluate(st, x + lam * dx, dt, tangent=False)
+                    trial = self._evaluate(state, x + lam * dx, dt, tangent=False)
                     if _residual_size(trial.res, su) < _residual_size(current.res, su):
                         break
                     lam *= 0.5
@@ -477,53 +477,54 @@ class Simulation:
             residuals.append(current.res)
             if not _converged(current.res, su):
                 lin.drop()
-                raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: Newton did not converge in "
+                raise StepFailed(f"t = {state.t:.6g} s, dt = {dt:.3g} s: Newton did not converge in "
                                  f"{su.max_iter} iterations (force residual {current.res[0]:.2e}, "
                                  f"volume {current.res[1]:.2e})")
         return _Newton(x=x, evaluation=current, residuals=residuals, line_search=line_search,
                        factorisations=nfact, linear_time=lin_time)
 
-    def _accept(self, st, dt, x, ev):
-        """The state at the end of a converged step from st: the mesh moved by du (StepFailed
+    def _accept(self, state, dt, x, evaluation):
+        """The state at the end of a converged step from `state` (x: the unknowns of its solution,
+        `evaluation` the residual's evaluation at x): the mesh moved by du (StepFailed
         if an element degenerates or turns inside out), the velocity and acceleration of the
         theta-scheme, the return map's stress, the energies of the step (_budget). Returns it
         and the smallest Jacobian determinant of the moved mesh."""
         su = self.setup
-        space, pat = st.space, st.pattern
+        space, pat = state.space, state.pattern
         Nu, Np = pat.Nu, pat.Np
         du, p = x[:Nu], x[Nu:Nu + Np]
-        m = ev.m
+        m = evaluation.m
         try:
             new_space = Space(moved_mesh(space, du))
         except Exception as e:            # skfem refuses a zero Jacobian
-            raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: the moved mesh is degenerate ({e})") from None
+            raise StepFailed(f"t = {state.t:.6g} s, dt = {dt:.3g} s: the moved mesh is degenerate ({e})") from None
         # skfem integrates with |det|: an element turned inside out shows only as a sign change
         orient = np.sign(space.ub.mapping.detDF(space.ub.X).mean(axis=1))[:, None]
         detmin = float(np.min(new_space.ub.mapping.detDF(new_space.ub.X) * orient))
         if not detmin > 0.0:
-            raise StepFailed(f"t = {st.t:.6g} s, dt = {dt:.3g} s: an element turned inside out")
+            raise StepFailed(f"t = {state.t:.6g} s, dt = {dt:.3g} s: an element turned inside out")
         if su.dynamic:
             th = 0.5 + su.damping
-            v_new = (du / dt - (1.0 - th) * st.v) / th
-            a_new = (v_new - st.v) / dt
+            v_new = (du / dt - (1.0 - th) * state.v) / th
+            a_new = (v_new - state.v) / dt
         else:
-            a_new, v_new = st.a, du / dt
-        p1, V1 = (float(x[-1]), ev.W[su.gas[0]]) if su.gas else (0.0, 0.0)
-        work = self._budget(st, dt, ev, p1, V1)
+            a_new, v_new = state.a, du / dt
+        p1, V1 = (float(x[-1]), evaluation.W[su.gas[0]]) if su.gas else (0.0, 0.0)
+        work = self._budget(state, dt, evaluation, p1, V1)
         # the pattern of the moved mesh: the topology is the same, so it is reused
-        new = State(space=new_space, pattern=pat, t=st.t + dt, v=v_new, a=a_new, p=p, s=m["s"],
-                    gp=st.gp + m["dgamma"], yielding=m["plastic"], X0=st.X0, rdev=ev.r_new, p1=p1, V1=V1,
-                    V1_0=st.V1_0 if su.gas else 0.0, work=work, work0=st.work0)
+        new = State(space=new_space, pattern=pat, t=state.t + dt, v=v_new, a=a_new, p=p, s=m["s"],
+                    gp=state.gp + m["dgamma"], yielding=m["plastic"], X0=state.X0, rdev=evaluation.r_new,
+                    p1=p1, V1=V1, V1_0=state.V1_0 if su.gas else 0.0, work=work, work0=state.work0)
         return new, detmin
 
-    def _budget(self, st, dt, ev, p1, V1):
-        """The energies accumulated to the end of the step from st (ev: the evaluation at its
-        solution; p1, V1: the gas at its end): st.work plus the plastic dissipation, the gas's
+    def _budget(self, state, dt, evaluation, p1, V1):
+        """The energies accumulated to the end of the step of dt from `state` (`evaluation` at its
+        solution; p1, V1: the gas at its end): state.work plus the plastic dissipation, the gas's
         internal energy given up and the ambient pressure's work of the step."""
         su = self.setup
         mat = su.material
-        space, pat = st.space, st.pattern
-        m = ev.m
+        space, pat = state.space, state.pattern
+        m = evaluation.m
         # plastic dissipation of the step: s : (s_trial - s) / (2 mu) over the step's volume
         # the work of the stress on the plastic strain (s_trial - s) / (2 mu) of the step, with the
         # stress averaged over the step as the trapezoidal rule averages the forces (so that the
@@ -531,26 +532,26 @@ class Simulation:
         s_avg = 0.5 * (m["s"] + m["s_rot"]) if su.dynamic and su.damping == 0.0 else m["s"]
         diss = float(np.sum(np.einsum("ieq,ieq->eq", s_avg, m["s_trial"] - m["s"]) * space.w)) \
             / (2 * mat.shear_modulus)
-        work = dict(st.work)
+        work = dict(state.work)
         work["plastic"] += diss
         if su.gas:
             gam = su.gas[2]
             # the gas's internal energy given up in the step (exact for the adiabat)
-            work["gas"] += (st.p1 * st.V1 - p1 * V1) / (gam - 1)
-        t_new = st.t + dt
+            work["gas"] += (state.p1 * state.V1 - p1 * V1) / (gam - 1)
+        t_new = state.t + dt
         for name in pat.names:
             if not (su.gas and name == su.gas[0]):
                 pv = su.pressures[name]
                 # the ambient pressure's work, trapezoidal in time (exact when p is constant)
-                pa = 0.5 * ((pv(st.t) if callable(pv) else pv) + (pv(t_new) if callable(pv) else pv))
+                pa = 0.5 * ((pv(state.t) if callable(pv) else pv) + (pv(t_new) if callable(pv) else pv))
                 X = dof_positions(space)
                 rd, zd = pat.pieces[name]
                 W0 = volume_functional(X[rd], X[zd], order=1)[0]
-                work["ambient"] += pa * (ev.W[name] - W0)
+                work["ambient"] += pa * (evaluation.W[name] - W0)
         return work
 
-    def _evaluate(self, st, x, dt, tangent=True):
-        """Residual (and tangent) of a step from state st at the unknowns x = [du, p, (p1)]: an
+    def _evaluate(self, state, x, dt, tangent=True):
+        """Residual (and tangent) of a step of dt from `state` at the unknowns x = [du, p, (p1)]: an
         _Evaluation, its tangent assembled when `tangent`, else built on demand.
 
         Static:  r(du) + f_p(du, p) = 0.
@@ -562,11 +563,11 @@ class Simulation:
         (carrying it in r_n too makes the constrained system unstable)."""
         su = self.setup
         mat = su.material
-        space, pat = st.space, st.pattern
+        space, pat = state.space, state.pattern
         Nu, Np = pat.Nu, pat.Np
         w = space.w
         free = pat.free
-        t_new = st.t + dt
+        t_new = state.t + dt
         fgrav = self._gravity_vector(space)
         th = 0.5 + su.damping if su.dynamic else 1.0
         du, p = x[:Nu], x[Nu:Nu + Np]
@@ -575,21 +576,21 @@ class Simulation:
         pq = space.p_of(p)
         # a residual alone leaves out the derivatives, which cost nearly as much again: Newton
         # evaluates more than twice as many residuals as tangents (the tangent builds them)
-        m = return_map(st.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction, tangent=tangent)
+        m = return_map(state.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction, tangent=tangent)
         Ps = piola(m["s"], g, derivatives=False)[0]
         Pp = piola(-pq * M_VEC[:, None, None], g, derivatives=False)[0]
         J, dJ = jacobian(g)
         ed = space.edofs
         Re_s = np.einsum("ajeq,aeq,eq->je", space.B, Ps, w, optimize=True)
         Re_p = np.einsum("ajeq,aeq,eq->je", space.B, Pp, w, optimize=True)
-        Rl, _, W, dWcav = self._loads(st, du, t_new, p1, hessians=False)     # _tangent takes the Hessians
+        Rl, _, W, dWcav = self._loads(state, du, t_new, p1, hessians=False)     # _tangent takes the Hessians
         r_new = np.bincount(ed.ravel(), weights=Re_s.ravel(), minlength=Nu) + fgrav + Rl
         R_u = th * r_new + np.bincount(ed.ravel(), weights=Re_p.ravel(), minlength=Nu)
         if su.dynamic:
             Me = space.mass_local(mat.density)
             cm = 1.0 / (th * dt * dt)
-            inert = np.einsum("jke,ke->je", Me, (du - dt * st.v)[ed])
-            R_u = R_u + cm * np.bincount(ed.ravel(), weights=inert.ravel(), minlength=Nu) + (1 - th) * st.rdev
+            inert = np.einsum("jke,ke->je", Me, (du - dt * state.v)[ed])
+            R_u = R_u + cm * np.bincount(ed.ravel(), weights=inert.ravel(), minlength=Nu) + (1 - th) * state.rdev
         R_p = np.bincount(space.pdofs.ravel(), weights=np.einsum("keq,eq->ke", space.psi, (J - 1.0) * w).ravel(),
                           minlength=Np)
         R = [R_u, R_p]
@@ -598,7 +599,7 @@ class Simulation:
             V = W[name]
             # a Newton iterate that turns the cavity inside out gets a huge residual, so that the
             # iteration backtracks from it (or the step fails and is cut) rather than go on with NaN
-            R.append([(p1 - p10 * (st.V1_0 / V) ** gam) / p10 if V > 0.0 else 1e30])
+            R.append([(p1 - p10 * (state.V1_0 / V) ** gam) / p10 if V > 0.0 else 1e30])
         R = np.concatenate(R)
         # force scale: loads, gravity and the internal (and inertial) forces they balance
         fu = free[:Nu]
@@ -613,20 +614,20 @@ class Simulation:
         def build():
             # built after a residual alone, the return map runs again with its derivatives (the
             # stress it gives is the residual's: the same inputs)
-            mt = m if tangent else return_map(st.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction)
+            mt = m if tangent else return_map(state.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction)
             _, dPds, dPdg_s = piola(m["s"], g)
             dPdg_p = piola(-pq * M_VEC[:, None, None], g)[2]
-            return self._tangent(st, dt, th, mt, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1,
+            return self._tangent(state, dt, th, mt, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1,
                                  Me if su.dynamic else None)
         return _Evaluation(R=R, res=res, r_new=r_new, m=m, J=J, W=W, build_tangent=build,
                            matrix=build() if tangent else None)
 
-    def _tangent(self, st, dt, th, m, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1, Me):
+    def _tangent(self, state, dt, th, m, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1, Me):
         """The tangent of _evaluate's residual at the same unknowns (from its intermediates)."""
         su = self.setup
-        space, pat = st.space, st.pattern
+        space, pat = state.space, state.pattern
         w = space.w
-        hess = self._loads(st, du, st.t + dt, p1, hessians=True)[1]
+        hess = self._loads(state, du, state.t + dt, p1, hessians=True)[1]
         if su.dynamic:
             cm = 1.0 / (th * dt * dt)
         # deviatoric part (weight theta) and pressure part (weight 1) of the tangent, as matrices
@@ -645,7 +646,7 @@ class Simulation:
             V = W[name]
             dWf = np.concatenate([dWcav[0], dWcav[1]]).ravel()
             with np.errstate(invalid="ignore"):     # V <= 0 at a diverged iterate: NaN, then StepFailed
-                parts += [-th * dWf, (gam * (st.V1_0 / V) ** gam / V) * dWf, [1.0 / p10]]
+                parts += [-th * dWf, (gam * (state.V1_0 / V) ** gam / V) * dWf, [1.0 / p10]]
         return pat.matrix(parts)
 
     def remeshed(self, mesh):
@@ -674,32 +675,32 @@ class Simulation:
         # the state is built with this simulation's methods (they depend on the setup alone), then
         # a Simulation of the same setup goes on from it with a fresh linear solver and these counters
         pat = self._pattern(space)
-        st = State(space=space, pattern=pat, t=old.t, v=v, a=np.zeros(space.ub.N), p=p, s=s, gp=gp,
+        state = State(space=space, pattern=pat, t=old.t, v=v, a=np.zeros(space.ub.N), p=p, s=s, gp=gp,
                    yielding=yielding, X0=X0, p1=old.p1, V1_0=old.V1_0, work=dict(old.work), work0=old.work0)
         if su.gas:
             name, _, _ = su.gas
             X = dof_positions(space)
             rd, zd = pat.pieces[name]
-            st.V1 = volume_functional(X[rd], X[zd], order=1)[0]
-            st.V1_0 = old.V1_0 * st.V1 / old.V1          # keeps p1 = p1(0) (V1_0 / V1)^gamma
-        st.v = self._divergence_free(st)
-        st.rdev = self._rest_force(st)
-        new_sim = Simulation(mesh, su, state=st)
+            state.V1 = volume_functional(X[rd], X[zd], order=1)[0]
+            state.V1_0 = old.V1_0 * state.V1 / old.V1          # keeps p1 = p1(0) (V1_0 / V1)^gamma
+        state.v = self._divergence_free(state)
+        state.rdev = self._rest_force(state)
+        new_sim = Simulation(mesh, su, state=state)
         new_sim.steps, new_sim.newton_iterations = self.steps, self.newton_iterations
         new_sim.factorisations = self.factorisations
         new_sim.time_linear, new_sim.time_assembly = self.time_linear, self.time_assembly
         return new_sim
 
-    def _divergence_free(self, st):
-        """The M-orthogonal projection of st.v onto the fields with int q div v r dA = 0."""
-        space, pat = st.space, st.pattern
+    def _divergence_free(self, state):
+        """The M-orthogonal projection of state.v onto the fields with int q div v r dA = 0."""
+        space, pat = state.space, state.pattern
         Nu, Np = pat.Nu, pat.Np
         Me = space.mass_local(self.setup.material.density)
         w = space.w
         Kup = -np.einsum("ajeq,a,keq,eq->jke", space.B, G0, space.psi, w, optimize=True)
         Kpu = np.einsum("keq,a,ajeq,eq->kje", space.psi, G0, space.B, w, optimize=True)
         parts = [Me, Kup, Kpu] + [np.zeros((6, 6, pat.pieces[n][0].shape[1])) for n in pat.names]
-        rhs_u = np.bincount(space.edofs.ravel(), weights=np.einsum("jke,ke->je", Me, st.v[space.edofs]).ravel(),
+        rhs_u = np.bincount(space.edofs.ravel(), weights=np.einsum("jke,ke->je", Me, state.v[space.edofs]).ravel(),
                             minlength=Nu)
         rhs = np.concatenate([rhs_u, np.zeros(Np)])
         if self.setup.gas:
@@ -712,9 +713,9 @@ class Simulation:
 
     def energies(self):
         """Energy budget per radian: inputs (gas work + ambient work) against stored and lost."""
-        st = self.state
-        now = self._potentials(st)
-        w0 = st.work0
-        return dict(gas_work=st.work.get("gas", 0.0), ambient_work=st.work.get("ambient", 0.0),
+        state = self.state
+        now = self._potentials(state)
+        w0 = state.work0
+        return dict(gas_work=state.work.get("gas", 0.0), ambient_work=state.work.get("ambient", 0.0),
                     kinetic=now["kinetic"] - w0["kinetic"], elastic=now["elastic"] - w0["elastic"],
-                    gravity=now["gravity"] - w0["gravity"], plastic=st.work.get("plastic", 0.0))
+                    gravity=now["gravity"] - w0["gravity"], plastic=state.work.get("plastic", 0.0))
