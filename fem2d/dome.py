@@ -366,7 +366,9 @@ HISTORY_COLUMNS = ("time", "apex_rise", "apex_velocity", "cavity_pressure", "cav
 
 class DomeRun:
     """The dome stage of one scene: its constants, the simulation, the histories, outputs and
-    counters. solve() drives it; each method is one part of a step (see the module docstring)."""
+    counters. solve() drives it; each method is one part of a step (see the module docstring).
+    `outcome` is None while it runs, then a word of OUTCOMES or "breakdown" (which finish()
+    turns into "ejection" or "fallback")."""
 
     def __init__(self, scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
                  frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
@@ -443,9 +445,11 @@ class DomeRun:
         (the step's size, the output time it ends on or None)."""
         t = self.sim.state.t
         dt_step = min(dt, self.t_max - t)
+        hit = None
         if self.times and t + dt_step >= self.times[0] - 1e-15 * max(1.0, t):
-            return max(self.times[0] - t, 1e-9 * self.t_char), self.times.pop(0)
-        return dt_step, None
+            dt_step = max(self.times[0] - t, 1e-9 * self.t_char)
+            hit = self.times.pop(0)
+        return dt_step, hit
 
     # -- a step (the solver accepts or rejects it) ---------------------------------------------
     def try_step(self, dt):
@@ -470,8 +474,8 @@ class DomeRun:
                                       f"cuts of dt: {e}")
                     return None
                 dt *= 0.5
-                continue
-            return _Step(info=info, prev=start, dt=dt_step, hit=hit, asked=dt)
+            else:
+                return _Step(info=info, prev=start, dt=dt_step, hit=hit, asked=dt)
 
     def record(self, step):
         """A step taken: counted, and its row of the histories."""
