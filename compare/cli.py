@@ -21,7 +21,6 @@ from radial.scene import SceneError, load_scene, scene_names
 from .errors import UsageError
 from .names import DEFAULT_RESOLUTION, MODELS, RADIAL_CELLS, RESOLUTIONS
 from .outputs import OutputError
-from .sweep import SpecError
 
 
 

@@ -237,5 +237,5 @@ def run_convergence(scene, out: Path, cells=RADIAL_CELLS, presets=RESOLUTIONS, r
     folder.write_text("convergence.md", text + fig_line)
     echo(text)
     echo(f"wrote {folder.shown}/: {', '.join(written)}"
-         + (f", fem2d_<preset>.json, fem2d_<preset>_steps.csv" if presets else ""))
+         + (", fem2d_<preset>.json, fem2d_<preset>_steps.csv" if presets else ""))
     return entries

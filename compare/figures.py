@@ -1,7 +1,6 @@
 """The report's figures (matplotlib, Agg; pyvista off screen for the FEM field)."""
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 

@@ -1,7 +1,6 @@
 """Matching the two models one to one: dome profiles, crater radii, histories, heaps."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 

@@ -47,24 +47,18 @@ import numpy as np
 from radial import equations as eq
 from radial.ballistics import ballistic_stage
 from radial.scene import load_scene
-from radial.solver import Profile
+from radial.problem import OUTCOMES as SHARED_OUTCOMES
+from radial.problem import CraterResult, Profile, cavity_pressure_at_start, characteristic_time, max_time, \
+    rise_label
 
 from .mesh import RayMeshSpec, quality, ray_mesh
+from .presets import PRESETS
 from .stepper import Material, Setup, Simulation, State, StepFailed, dof_positions
 
 __all__ = ["PRESETS", "solve", "FemResult", "Interrupted", "OUTCOMES"]
 
-# the outcome words of fem2d.solve: the radial model's (radial.OUTCOMES), and one more
-OUTCOMES = {
-    "ejection": "the dome reached the breakdown rise and material was thrown out (R+ > 0)",
-    "fallback": "the dome reached the breakdown rise but no material passes (5.1): R+ = 0",
-    "camouflet": "the apex stopped rising before breakdown: no ejection, R+ = 0",
-    "timeout": "the dome was still rising below the breakdown rise at max_time: R+ = 0",
-    "step_limit": "max_steps were taken before breakdown: R+ = 0",
-    "failed": "a step failed after 10 cuts of dt (Newton or an inverted element): R+ = 0, "
-              "the last good state kept",
-    "interrupted": "stopped by Ctrl-C or SIGTERM: R+ = 0, the last finished step kept",
-}
+# the outcome words of fem2d.solve: both models' (radial.problem.OUTCOMES), "interrupted" included
+OUTCOMES = SHARED_OUTCOMES
 
 
 class Interrupted(KeyboardInterrupt):
@@ -76,14 +70,6 @@ class Interrupted(KeyboardInterrupt):
         super().__init__(f"fem2d interrupted at t = {result.breakdown_time:.6g} s after {result.steps} steps")
         self.result = result
 
-# mesh presets: lines reaching the surface, lines below, and the growth of the layers outwards
-# from square cells at the cavity; each preset halves every element of the last (the growth
-# ratio is the square root of the last's), and the number of layers follows from the domain
-PRESETS = {
-    "coarse": dict(n_up=24, n_down=8, growth=1.44),
-    "medium": dict(n_up=48, n_down=16, growth=1.2),
-    "fine": dict(n_up=96, n_down=32, growth=1.2 ** 0.5),
-}
 FAR = 8.0            # far circle radius / H: moving it to 10 H changes R+ by < 1% (benchmarks/fem2d_domain.py)
 CAVITY_MOTION = 4.0  # the cavity wall may move this many times the surface's motion limit
 # a run whose energy budget is off by more than this fraction of the work done ends "failed":
@@ -101,77 +87,36 @@ def layers(H, a, Rf, n_up, growth):
     return int(math.ceil(math.log(1.0 + (L / h0) * (growth - 1.0)) / math.log(growth)))
 
 
-@dataclasses.dataclass
-class FemResult:
-    """Plain data, the same names as the radial model's result where they mean the same."""
+@dataclasses.dataclass(kw_only=True)
+class FemResult(CraterResult):
+    """The reference's result: CraterResult (radial.problem, the same names as the radial
+    model's where they mean the same) and the mesh's. Its VTK frames are written by
+    compare.vtk.write_fem_result (fem2d writes no files)."""
 
-    outcome: str
-    crater_radius: float
-    crater_radius_final: float
-    breakdown_time: float
-    apex_velocity: float
-    apex_rise: float
-    theta_plus: float
     resolution: str
     dofs: int
-    steps: int
     remeshes: int
-    wall_time: float
     volume_drift: float
     energy_error: float
-    cavity_pressure: float
-    cavity_volume: float
-    history: dict
-    profiles: list
-    frames: list = dataclasses.field(default_factory=list)
     rays: dict | None = None            # the ray-grouped material at breakdown
-    heap_x: np.ndarray | None = None
-    heap_h: np.ndarray | None = None
-    heap_edges: np.ndarray | None = None
-    ejected_mass: float = 0.0
-    slope_corrected: bool = False
-    notes: list = dataclasses.field(default_factory=list)
-    scene: object = None
     breakdown_mesh: object = None       # MeshTri2 at breakdown (for pictures)
     breakdown_fields: dict | None = None
     min_angle_deg: float = float("nan")        # the smallest element angle met over the run
     min_jacobian_ratio: float = float("nan")   # the smallest min/max Jacobian of an element met
 
-    def metrics(self) -> dict:
-        return {"outcome": self.outcome, "crater_radius": float(self.crater_radius),
-                "crater_radius_final": float(self.crater_radius_final),
-                "breakdown_time": float(self.breakdown_time), "apex_velocity": float(self.apex_velocity),
-                "dofs": int(self.dofs), "volume_drift": float(self.volume_drift),
-                "wall_time": float(self.wall_time), "resolution": self.resolution, "steps": int(self.steps),
+    def _title(self):
+        return f"fem2d reference, {self.resolution} ({self.dofs} DOFs)"
+
+    def _metrics_extra(self):
+        return {"dofs": int(self.dofs), "volume_drift": float(self.volume_drift), "resolution": self.resolution,
                 "remeshes": int(self.remeshes), "energy_error": float(self.energy_error),
-                "theta_plus_deg": math.degrees(self.theta_plus), "apex_rise": float(self.apex_rise),
                 "min_angle_deg": float(self.min_angle_deg), "min_jacobian_ratio": float(self.min_jacobian_ratio)}
 
-    def write_vtk(self, folder, stem="fem2d"):
-        """Write the frames (the asked frame_times, then the state at breakdown) as
-        folder/stem_NNNN.vtu with velocity, pressure, sqrt(J2), plastic strain, the yielding
-        flag and the initial position, and folder/stem.pvd with their times; returns the .pvd.
-        Nothing is written unless asked: this is the only writer of fem2d."""
-        from compare.vtk import write_fem_series          # one VTK writer for the project
-        frames = list(self.frames) + ([self.breakdown_fields] if self.breakdown_fields is not None else [])
-        frames.sort(key=lambda fr: fr["time"])
-        return write_fem_series(frames, folder, stem)
-
-    def summary(self) -> str:
-        H = self.scene["charge.depth"]
-        lines = [
-            f"fem2d reference, {self.resolution} ({self.dofs} DOFs): outcome {self.outcome}",
-            f"  R+ (intermediate crater radius)  {self.crater_radius:.4g} m  (R+/H = {self.crater_radius / H:.4g})",
-            f"  final crater radius (slope)      {self.crater_radius_final:.4g} m",
-            f"  breakdown time                   {self.breakdown_time:.4g} s",
-            f"  apex velocity at breakdown       {self.apex_velocity:.4g} m/s",
-            f"  steps / remeshes / wall time     {self.steps} / {self.remeshes} / {self.wall_time:.1f} s",
-            f"  volume drift / energy budget     {self.volume_drift:.1e} / {self.energy_error:.1e}",
-            f"  worst element met                {self.min_angle_deg:.3g} deg, Jacobian ratio "
-            f"{self.min_jacobian_ratio:.3g}",
-        ]
-        lines += [f"  note: {n}" for n in self.notes]
-        return "\n".join(lines)
+    def _summary_extra(self):
+        return [f"  steps / remeshes / wall time     {self.steps} / {self.remeshes} / {self.wall_time:.1f} s",
+                f"  volume drift / energy budget     {self.volume_drift:.1e} / {self.energy_error:.1e}",
+                f"  worst element met                {self.min_angle_deg:.3g} deg, Jacobian ratio "
+                f"{self.min_jacobian_ratio:.3g}"]
 
 
 # ------------------------------------------------------------------------------ set-up
@@ -184,10 +129,7 @@ HEAP_BINS = 120
 
 def scene_setup(scene):
     values = scene.values
-    p1_0 = values["charge.cavity_pressure"]
-    if p1_0 is None:
-        p1_0 = float(eq.initial_cavity_pressure(values["charge.gamma"], values["charge.gas_fraction"],
-                                                values["charge.energy"], values["charge.cavity_radius"]))
+    p1_0 = cavity_pressure_at_start(values)
     mat = Material(values["medium.density"], values["medium.shear_modulus"], values["medium.cohesion"],
                    values["medium.friction"])
     return Setup(mat, gravity=values["ambient.gravity"], roller=("axis",), fixed=("far",),
@@ -380,15 +322,14 @@ class DomeRun:
         self.scene, self.resolution = scene, resolution
         values = scene.values
         self.H = H = values["charge.depth"]
-        self.rho = rho = values["medium.density"]
+        self.rho = values["medium.density"]
         setup, self.p1_0 = scene_setup(scene)
         setup.damping = damping
         rm, self.spec, self.preset = scene_mesh(scene, resolution, far)
         self.sim = Simulation(rm.quadratic(), setup, velocity=initial_velocity(scene, self.spec.Rf))
         self.rise_break = values["model.breakdown_rise"] * H
-        g = values["ambient.gravity"]
-        self.t_char = max(H * math.sqrt(rho / self.p1_0), math.sqrt(H / g) if g > 0 else 0)
-        self.t_max = values["model.max_time"] or 40.0 * self.t_char
+        self.t_char = characteristic_time(values, self.p1_0)
+        self.t_max = max_time(values, self.p1_0)
         self.max_steps, self.motion = max_steps, motion
         self.remesh_angle, self.remesh_ratio = remesh_angle, remesh_ratio
         self.progress = _Progress(sys.stderr.isatty() if progress is None else progress, self.rise_break)
@@ -515,7 +456,7 @@ class DomeRun:
         levels = self.rise_levels
         while self.krise < len(levels) and z_new >= levels[self.krise] > z_now - 1e-300:
             s = (levels[self.krise] - z_now) / (z_new - z_now) if z_new > z_now else 1.0
-            label = profile_rises_label(levels[self.krise] / self.H)
+            label = rise_label(levels[self.krise] / self.H)
             self.profiles.append(_interp_profile(prev, state, s, self.H, label))
             self.krise += 1
         if step.hit is not None:
@@ -724,13 +665,6 @@ def _energy_error(hist):
         + hist["plastic_dissipation"]
     scale = max(float(np.max(np.abs(lhs))), 1e-300)
     return float(np.max(np.abs(lhs - rhs)) / scale)
-
-
-def profile_rises_label(f):
-    for frac, lab in ((1 / 6, "H/6"), (1 / 3, "H/3"), (1 / 2, "H/2")):
-        if abs(f - frac) < 1e-9:
-            return lab
-    return f"{f:g}H"
 
 
 def _boundary_time(state, names=("surface", "cavity")):

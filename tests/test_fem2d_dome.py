@@ -92,9 +92,11 @@ def test_persistent_step_failure_ends_the_run_with_a_message(monkeypatch):
 
 
 def test_vtk_written_only_when_asked(sand, tmp_path):
+    """fem2d writes no file; compare.vtk writes its frames (the layers point one way)."""
     meshio = pytest.importorskip("meshio")
+    from compare.vtk import write_fem_result
     assert not list(tmp_path.iterdir())
-    pvd = sand.write_vtk(tmp_path / "v")
+    pvd = write_fem_result(sand, tmp_path / "v")
     files = sorted((tmp_path / "v").glob("fem2d_*.vtu"))
     assert pvd.exists() and len(files) == len(sand.frames) + 1
     m = meshio.read(files[-1])
