@@ -18,7 +18,7 @@ from pathlib import Path
 import radial
 from radial.scene import SceneError, load_scene, scene_names
 
-from .errors import UsageError
+from .errors import EnvironmentFailure, UsageError
 from .names import DEFAULT_RESOLUTION, MODELS, RADIAL_CELLS, RESOLUTIONS
 from .outputs import OutputError
 
@@ -126,11 +126,22 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def echo(*a, **k):
+    """print() for the commands' progress lines; a reader that went away (`| head`, a closed
+    pager) silences it instead of stopping the run: the outputs are written all the same."""
+    try:
+        print(*a, **k, flush=True)
+    except BrokenPipeError:
+        import os
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())        # later writes and the flush at exit go nowhere
+
+
 def cmd_sweep(args) -> int:
     from .sweep import run_sweep, spec_path
     path = spec_path(args.spec)
     out = args.out if args.out is not None else Path("runs") / "sweeps" / path.stem
-    run_sweep(path, out, workers=args.workers, scheduler=args.scheduler, force=args.force)
+    run_sweep(path, out, workers=args.workers, scheduler=args.scheduler, force=args.force, echo=echo)
     return 0
 
 
@@ -155,7 +166,7 @@ def cmd_convergence(args) -> int:
     out = args.out if args.out is not None else Path("runs") / scene.name / "convergence"
     run_convergence(scene, out, cells=tuple(sorted(set(args.cells))),
                     presets=tuple(sorted(set(args.resolutions), key=order.get)), reuse=args.reuse,
-                    force=args.force)
+                    force=args.force, echo=echo)
     return 0
 
 
@@ -163,7 +174,7 @@ def cmd_list(args) -> int:
     for name in scene_names():
         s = load_scene(name)
         src = s.source.get("scene", "")
-        print(f"{name:16s} {s.title}" + (f"  [{src}]" if src else ""))
+        echo(f"{name:16s} {s.title}" + (f"  [{src}]" if src else ""))
     return 0
 
 
@@ -172,7 +183,7 @@ def cmd_run(args) -> int:
     scene = load_scene(args.scene)
     out = args.out if args.out is not None else Path("runs") / scene.name
     run_scene(scene, out=out, only=args.only, cells=args.cells, resolution=args.resolution, revolve=args.revolve,
-              force=args.force, timing=args.timing)
+              force=args.force, timing=args.timing, echo=echo)
     return 0
 
 
@@ -236,6 +247,10 @@ def main(argv=None) -> int:
             sig = _SIGNAL[0] or signal.SIGINT
             print("interrupted" if sig == signal.SIGINT else "terminated", file=sys.stderr)
         return 128 + int(sig)
+    except EnvironmentFailure as e:
+        with _Stopping(restore=argv is not None):
+            print(f"error: {e}", file=sys.stderr)
+        return 2
     except MemoryError:
         with _Stopping(restore=argv is not None):
             print("error: out of memory (a smaller --cells or --resolution needs less)", file=sys.stderr)

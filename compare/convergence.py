@@ -82,8 +82,8 @@ def fem_entry(scene, preset, folder, reuse=False, echo=print):
     e.update(volume_drift=float(res.volume_drift), energy_error=float(res.energy_error),
              steps=int(res.steps), remeshes=int(res.remeshes))
     folder.write_json(path.name, {"resolved_scene": scene.to_dict(), "entry": e})
-    folder.register(f"fem2d_{preset}_steps.csv")
     write_steps(folder / f"fem2d_{preset}_steps.csv", res.history)
+    folder.register(f"fem2d_{preset}_steps.csv")
     echo(f"fem2d {preset}: R+ {res.crater_radius:.5g} m, breakdown {res.breakdown_time:.5g} s, "
          f"{res.dofs} DOFs, {res.wall_time:.0f} s")
     return e
@@ -227,8 +227,8 @@ def run_convergence(scene, out: Path, cells=RADIAL_CELLS, presets=RESOLUTIONS, r
                                                        for e in entries]})
     written = ["convergence.md", "convergence.json"]
     if _have("matplotlib"):
-        folder.register("convergence.png")
         figure(scene, entries, folder / "convergence.png")
+        folder.register("convergence.png")
         written.append("convergence.png")
         fig_line = "\n![speed against error](convergence.png)\n"
     else:

@@ -142,21 +142,27 @@ def write_json(path, obj) -> Path:
 
 def check_out_path(out, option="--out") -> Path:
     """The folder an output path names (symbolic links followed), or an OutputError for a
-    path that can never be an output folder: '.', '..', the current folder or one above it,
-    the root, an existing file."""
+    path that can never be an output folder: the current folder or one above it ('.', '..'
+    and any other path to them), the root, an existing file, a path through a file, a link
+    that loops."""
     text = os.fspath(out)
-    parts = [q for q in re.split(r"[/\\]+", text) if q]
     if not text.strip() or "\0" in text:
         raise OutputError(f"{option} {text!r}: give the name of a folder for the outputs")
-    if parts and parts[-1] in (".", ".."):
-        raise OutputError(f"{option} {text}: names the current folder or the one above it; compare writes a "
-                          "folder of its own: give a new name, e.g. --out results/run1")
-    res = Path(text).expanduser().resolve()
-    cwd = Path.cwd().resolve()
-    if not parts or res == Path(res.anchor):
+    try:
+        res = Path(text).expanduser().resolve()
+        cwd = Path.cwd().resolve()
+    except (RuntimeError, OSError) as e:        # a symbolic link that loops, a vanished cwd
+        raise OutputError(f"{option} {text}: cannot be resolved ({e})") from None
+    if res == Path(res.anchor):
         raise OutputError(f"{option} {text}: is the root of the file system; give a folder of its own")
-    if res == cwd or res in cwd.parents:
-        raise OutputError(f"{option} {text}: is the current folder ({res}) or holds it; compare writes a folder "
+    here = res == cwd or res in cwd.parents
+    if not here and res.is_dir():
+        try:                                     # the same folder by another name (a bind mount, case)
+            here = os.path.samefile(res, cwd) or any(os.path.samefile(res, q) for q in cwd.parents)
+        except OSError:
+            pass
+    if here:
+        raise OutputError(f"{option} {text}: is the current folder ({cwd}) or holds it; compare writes a folder "
                           "of its own: give a new name, e.g. --out results/run1")
     if res.exists() and not res.is_dir():
         raise OutputError(f"{option} {text}: is a file, not a folder; compare writes a folder of outputs "
@@ -171,48 +177,84 @@ def _matches(name, patterns):
     return any(fnmatch.fnmatchcase(name, p) for p in patterns)
 
 
+def _stat(path: Path):
+    """What the marker keeps of a file: its size and modification time (ns). A file changed
+    since compare wrote it (an edited report.md) no longer matches, and counts as the user's."""
+    st = path.lstat()
+    return [st.st_size, st.st_mtime_ns]
+
+
+# files whose content the command checks when it takes them up again (a sweep's table, row by
+# row): a change since compare wrote them is allowed, the rows that do not check out are redone
+CHECKED_ON_RESUME = {"sweep": ("results.csv", "sweep.json")}
+
+
 def owner_of(folder: Path):
     """(command, files) of a folder compare wrote: the command that wrote it ('run',
-    'convergence', 'sweep', or None) and the names in it that compare did not write."""
+    'convergence', 'sweep', or None) and the names in it that compare did not write (or
+    that were changed since it wrote them, but for CHECKED_ON_RESUME)."""
     names = sorted(os.listdir(folder))
-    marker = folder / MARKER
-    listed = None
+    listed = None                              # {name: [size, mtime_ns]} or, for old outputs, {name: None}
     command = None
     if MARKER in names:
         try:
-            m = json.loads(marker.read_text(encoding="utf-8"))
-            command, listed = m["command"], set(m["files"])
-            if command not in LEGACY:
+            m = json.loads((folder / MARKER).read_text(encoding="utf-8"))
+            command, listed = m["command"], dict(m["files"])
+            if command not in LEGACY or not all(isinstance(v, list) and len(v) == 2 for v in listed.values()):
                 command, listed = None, None
         except (OSError, ValueError, KeyError, TypeError):
             command, listed = None, None
-    else:                                     # written before the marker: the known names
+    else:                                     # written before the marker: the known names and records
+        real = [n for n in names if not _PART.match(n)]
         for cmd, pats in LEGACY.items():
-            if names and all(_matches(n, pats) or _PART.match(n) for n in names) and _legacy_record(folder, cmd, names):
-                command, listed = cmd, set(names)
+            if real and all(_matches(n, pats) for n in real) and _legacy_record(folder, cmd, real):
+                command, listed = cmd, {n: None for n in real}
                 break
     if listed is None:
         return None, [n for n in names]
     foreign = []
     for n in names:
-        if n == MARKER or n in listed:
+        if n == MARKER:
+            continue
+        if n in listed:
+            p = folder / n
+            changed = listed[n] is not None and _stat(p) != listed[n] and n not in CHECKED_ON_RESUME.get(command, ())
+            if p.is_symlink() or not p.is_file() or changed:
+                foreign.append(n)             # changed since compare wrote it, or not a plain file
             continue
         m = _PART.match(n)
-        if m and (m.group("name") in listed or _matches(m.group("name"), LEGACY.get(command, ()))):
+        if m and (m.group("name") in listed or _matches(m.group("name"), LEGACY.get(command, ()))) \
+                and (folder / n).is_file() and not (folder / n).is_symlink():
             continue                          # a temporary file of ours that a killed run left
         foreign.append(n)
     return command, foreign
 
 
-def _legacy_record(folder, cmd, names):
+def _json(path):
     try:
-        if cmd == "run":
-            return "scene" in json.loads((folder / "metrics.json").read_text(encoding="utf-8"))
-        if cmd == "sweep":
-            return "fingerprint" in json.loads((folder / "sweep.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError, TypeError):
-        return False
-    return cmd == "convergence"
+        d = json.loads(path.read_text(encoding="utf-8"))
+        return d if isinstance(d, dict) else None
+    except (OSError, ValueError):
+        return None
+
+
+def _legacy_record(folder, cmd, names):
+    """An output of an earlier version (no marker) is recognised by its own records, not by
+    its file names alone: run by metrics.json (scene, code_version, resolved_scene), sweep by
+    sweep.json (spec, fingerprint), convergence by every JSON file being one it writes."""
+    if cmd == "run":
+        d = _json(folder / "metrics.json")
+        return d is not None and {"scene", "code_version", "resolved_scene"} <= set(d)
+    if cmd == "sweep":
+        d = _json(folder / "sweep.json")
+        return d is not None and {"spec", "fingerprint"} <= set(d)
+    jsons = [n for n in names if n.endswith(".json")]
+    for n in jsons:
+        d = _json(folder / n)
+        want = {"scene", "entries"} if n == "convergence.json" else {"resolved_scene", "entry"}
+        if d is None or not want <= set(d):
+            return False
+    return bool(jsons)
 
 
 def _listing(names, n=4):
@@ -232,7 +274,7 @@ def claim(out: Path, command: str, shown=None, force=False) -> str:
     with os_errors(shown):
         cmd, foreign = owner_of(out)
     if foreign:
-        what = ("holds files that compare did not write" if cmd else
+        what = ("holds files that compare did not write (or that were changed since it wrote them)" if cmd else
                 "is not an output folder of compare (it holds files that compare did not write")
         raise OutputError(f"{shown}: {what}{')' if not cmd else ''}: {_listing(foreign)}. compare never replaces "
                           "them: give a new or empty folder with --out (or move those files away)")
@@ -245,17 +287,35 @@ def claim(out: Path, command: str, shown=None, force=False) -> str:
 
 
 def _write_marker(folder: Path, command: str, files, **extra):
+    """The marker: the command and every file compare wrote here, with its size and time."""
     import radial
-    write_json(folder / MARKER, {"command": command, "ejecta": radial.__version__,
-                                 "files": sorted(set(files) - {MARKER}), **extra})
+    stats = {n: _stat(folder / n) for n in sorted(set(files) - {MARKER}) if (folder / n).is_file()}
+    write_json(folder / MARKER, {"command": command, "ejecta": radial.__version__, "files": stats, **extra})
 
 
-def _remove_ours(folder: Path):
-    """Remove the files compare listed as its own in folder (checked by claim just before)."""
+def _remove_ours(folder: Path, keep_as=None):
+    """Remove the files of folder that compare wrote (as owner_of says, just now), then the
+    folder if it is empty. Anything else in it stays: the folder is renamed to keep_as (a
+    visible name) if given, and the names left are returned."""
     cmd, foreign = owner_of(folder)
     for n in os.listdir(folder):
         if n not in foreign:
             (folder / n).unlink()
+    left = os.listdir(folder)
+    if not left:
+        folder.rmdir()
+    elif keep_as is not None:
+        os.replace(folder, keep_as)
+    return left
+
+
+def _unique_sibling(path: Path, tag: str) -> Path:
+    """A visible name beside path that does not exist yet: <name>.<tag>-<n>."""
+    for i in range(1, 10000):
+        q = path.with_name(f"{path.name}.{tag}-{i}")
+        if not q.exists() and not q.is_symlink():
+            return q
+    raise OutputError(f"{path}: no free name beside it for {tag}")
 
 
 class Staged:
@@ -266,19 +326,23 @@ class Staged:
         self.shown = Path(out)
         self.out = check_out_path(out, option)
         self.command, self.force = command, force
+        if self.out.is_dir() and os.path.ismount(self.out):
+            raise OutputError(f"{self.shown}: is a mount point; compare run puts its output folder in place as a "
+                              f"whole, so it needs a folder inside it: give e.g. --out {self.shown}/run1")
         claim(self.out, command, self.shown, force)
         self.stale = self.out.with_name(self.out.name + ".incomplete")
-        if self.stale.exists():
-            if not self.stale.is_dir():
-                raise OutputError(f"{self.stale}: is a file where an interrupted run would be kept; move it away")
+        if self.stale.exists() or self.stale.is_symlink():
+            if self.stale.is_symlink() or not self.stale.is_dir():
+                raise OutputError(f"{self.stale}: is not a folder where an interrupted run would be kept; move it away")
             claim(self.stale, command, self.stale)
-        with os_errors(self.out.parent, "; nothing was written"):
+        with os_errors(self.out.parent, f"; compare run builds its outputs beside the output folder, in "
+                                        f"{self.out.parent}; nothing was written"):
             self.out.parent.mkdir(parents=True, exist_ok=True)
             self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.part-", dir=self.out.parent))
             os.chmod(self.tmp, _modes()[1])
 
     def discard(self):
-        shutil.rmtree(self.tmp, ignore_errors=True)
+        shutil.rmtree(self.tmp, ignore_errors=True)        # our own temporary folder, nobody else's
 
     def _holds_complete_run(self) -> bool:
         try:
@@ -286,40 +350,50 @@ class Staged:
         except (OSError, ValueError, AttributeError):
             return self.out.exists() and any(self.out.iterdir())
 
+    def _stale_is_an_interrupted_run(self) -> bool:
+        """<out>.incomplete holds an interrupted run of compare (its marker says so), and
+        nothing else: only then may a finished run remove it."""
+        if self.stale.is_symlink() or not self.stale.is_dir():
+            return False
+        d = _json(self.stale / MARKER)
+        cmd, foreign = owner_of(self.stale)
+        return d is not None and d.get("complete") is False and cmd == self.command and not foreign
+
     def commit(self, complete=True, echo=print) -> Path:
-        """Put the finished temporary folder in place; returns where it went."""
+        """Put the finished temporary folder in place; returns where it went. The folder it
+        replaces is emptied of compare's files only; anything that appeared in it meanwhile
+        (a process writing there during the run) stays, in a visible <out>.kept-N/."""
         target = self.out
         if not complete and self._holds_complete_run():
             target = self.stale                        # never replace a finished run by an unfinished one
         with signals_held(), os_errors(target, "; the previous outputs are unchanged"):
             _write_marker(self.tmp, self.command, os.listdir(self.tmp), complete=complete)
             if target.exists():
-                old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
-                os.rmdir(old)
-                os.replace(target, old)                # atomic: nothing can be added to old after this
-                cmd, foreign = owner_of(old) if os.listdir(old) else (self.command, [])
+                cmd, foreign = owner_of(target) if os.listdir(target) else (self.command, [])
                 if foreign or (cmd != self.command and not self.force):
-                    os.replace(old, target)            # someone wrote into it meanwhile: leave it be
-                    keep = Path(tempfile.mkdtemp(prefix=f"{target.name}.new-", dir=target.parent))
-                    os.rmdir(keep)
+                    keep = _unique_sibling(target, "new")
                     os.replace(self.tmp, keep)
                     raise OutputError(f"{target}: files that compare did not write appeared in it during the run "
                                       f"({_listing(foreign)}); it is left as it was and the outputs are in {keep}")
+                old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
+                os.rmdir(old)
+                os.replace(target, old)
                 os.replace(self.tmp, target)
-                shutil.rmtree(old, ignore_errors=True)
+                kept = _unique_sibling(target, "kept")
+                left = _remove_ours(old, keep_as=kept)
+                if left:
+                    echo(f"note: {_listing(left)} appeared in {target}/ while it was being replaced; kept in {kept}/")
             else:
                 os.replace(self.tmp, target)
-            if complete and self.stale.is_dir():       # a finished run replaces its unfinished sibling
-                cmd, foreign = owner_of(self.stale)
-                if cmd == self.command and not foreign:
-                    shutil.rmtree(self.stale, ignore_errors=True)
+            if complete and self._stale_is_an_interrupted_run():   # a finished run replaces its unfinished sibling
+                if not _remove_ours(self.stale):
                     echo(f"removed {self.stale}/ (an interrupted earlier run of this folder)")
         return target
 
 
 class InPlace:
     """`compare convergence` and `compare sweep`: files written one by one into `out`, each
-    atomically, the marker listing them updated as they come."""
+    atomically, the marker listing them (with their sizes and times) updated as they come."""
 
     def __init__(self, out, command, force=False, option="--out"):
         self.shown = Path(out)
@@ -331,29 +405,33 @@ class InPlace:
                 _remove_ours(self.out)                 # --force: another command's outputs, ours
             self.out.mkdir(parents=True, exist_ok=True)
             self.files = set()
-            if state == "ours" and (self.out / MARKER).exists():
-                self.files = set(json.loads((self.out / MARKER).read_text(encoding="utf-8")).get("files", []))
-            elif state == "ours":
-                self.files = set(os.listdir(self.out))
+            if state == "ours":
+                self.files = set(json.loads((self.out / MARKER).read_text(encoding="utf-8"))["files"]) \
+                    if (self.out / MARKER).exists() else set(os.listdir(self.out))
+                self.files = {n for n in self.files if (self.out / n).is_file() and not _PART.match(n)}
             _write_marker(self.out, command, self.files)
 
     def __truediv__(self, name) -> Path:
         return self.out / name
 
     def register(self, name):
-        if name not in self.files:
-            self.files.add(name)
-            _write_marker(self.out, self.command, self.files)
+        """Record a file that compare has just written here (call it after the write)."""
+        self.files.add(name)
+        _write_marker(self.out, self.command, self.files)
 
     def write_text(self, name, text):
+        path = atomic_write_text(self.out / name, text)
         self.register(name)
-        return atomic_write_text(self.out / name, text)
+        return path
 
     def write_json(self, name, obj):
+        path = write_json(self.out / name, obj)
         self.register(name)
-        return write_json(self.out / name, obj)
+        return path
 
     def remove(self, name):
         """Remove a file of ours (sweep --force starting afresh)."""
         if name in self.files:
             (self.out / name).unlink(missing_ok=True)
+            self.files.discard(name)
+            _write_marker(self.out, self.command, self.files)

@@ -64,9 +64,9 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution=DEFAULT_RESOLUT
     staged = Staged(out, "run", force=force)           # refuses a folder that is not ours, before any work
     shown = staged.shown
     try:
+        run = compute(scene, only, cells, resolution, echo, timing)
+        metrics = make_metrics(scene, run)
         with os_errors(shown, "; the previous outputs are unchanged" if staged.out.exists() else "; nothing was written"):
-            run = compute(scene, only, cells, resolution, echo, timing)
-            metrics = make_metrics(scene, run)
             write_outputs(staged.tmp, scene, run, metrics, revolve, echo)
             where = staged.commit(complete=metrics["complete"], echo=echo)
     except BaseException as e:

@@ -41,9 +41,10 @@ from pathlib import Path
 import numpy as np
 
 import radial
-from radial.problem import OUTCOMES
+from radial.problem import RADIAL_OUTCOMES
 from radial.scene import SCHEMA, SceneError, load_scene
 
+from .errors import EnvironmentFailure
 from .names import MODELS, RESOLUTIONS
 
 
@@ -413,14 +414,14 @@ def _parse_row(fields, cols, spec):
     return row
 
 
-_WORDS = set(OUTCOMES)
+_WORDS = set(RADIAL_OUTCOMES)           # a kept row's outcome: fem2d rows are never 'interrupted'
 
 
 class _Progress:
-    def __init__(self, total, done, stream=sys.stderr, enabled=None):
+    def __init__(self, total, done, stream=None, enabled=None):
         self.total, self.done0, self.done = total, done, done
         self.t0 = _time.perf_counter()
-        self.stream = stream
+        self.stream = stream = sys.stderr if stream is None else stream    # the one in use now, not at import
         self.enabled = stream.isatty() if enabled is None else enabled
         self.last = 0.0
 
@@ -532,19 +533,30 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
         else:
             _run_pool(workers or _cpus(), args, chunks, take)
     except BaseException as e:          # keep every finished row, whatever stopped the sweep
-        prog.close()
-        try:
-            save(force=True)
-            kept = f"{len(rows)} of {n_total} variants kept in results.csv (run the same command again to go on)"
-        except OSError as w:            # the disk is full or gone: say so, the last good table stays
-            kept = (f"the last table could not be written ({w}); "
-                    + ("results.csv holds the rows written before" if (folder / "results.csv").exists()
-                       else "no rows were kept"))
-        why = "interrupted" if isinstance(e, KeyboardInterrupt) else f"stopped by an error ({type(e).__name__})"
-        print(f"{out}: {why}; {kept}", file=sys.stderr)
+        from .outputs import signals_held
+        with signals_held():            # a second Ctrl-C does not cut the last save short
+            _keep_rows(e, prog, save, folder, out, rows, n_total)
         raise
     prog.close()
     save(force=True)
+    return _summary(spec, todo, rows, n_total, t0, echo, table_path)
+
+
+def _keep_rows(e, prog, save, folder, out, rows, n_total):
+    """The last save of an interrupted or failed sweep, and the line that says what was kept."""
+    prog.close()
+    try:
+        save(force=True)
+        kept = f"{len(rows)} of {n_total} variants kept in results.csv (run the same command again to go on)"
+    except OSError as w:            # the disk is full or gone: say so, the last good table stays
+        kept = (f"the last table could not be written ({w}); "
+                + ("results.csv holds the rows written before" if (folder / "results.csv").exists()
+                   else "no rows were kept"))
+    why = "interrupted" if isinstance(e, KeyboardInterrupt) else f"stopped by an error ({type(e).__name__})"
+    print(f"{out}: {why}; {kept}", file=sys.stderr)
+
+
+def _summary(spec, todo, rows, n_total, t0, echo, table_path):
     wall = _time.perf_counter() - t0
     ran = len(todo)
     summary = {"variants": n_total, "ran": ran, "wall_time": wall,
@@ -579,12 +591,16 @@ def _cpus():
 
 
 def _worker(conn, parent):
-    """A pool worker: chunks in through conn, rows (or the exception) out. Ctrl-C is the
-    parent's to handle (a terminal sends it to the whole group); SIGTERM ends the worker at
-    once, and so does the parent's death (Linux)."""
+    """A pool worker: chunks in through conn, rows (or the error) out. Ctrl-C is the parent's
+    to handle (a terminal sends it to the whole group); SIGTERM ends the worker at once, and so
+    does the parent's death (Linux). It starts with both signals blocked (the parent holds them
+    while it forks), sets its own handlers, then takes them."""
+    import pickle
     import signal
+    import traceback
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     _die_with_parent(parent)
     while True:
         try:
@@ -595,11 +611,13 @@ def _worker(conn, parent):
             return
         try:
             conn.send(("ok", run_chunk(*task)))
-        except BaseException as e:      # noqa: BLE001 - the parent re-raises it
+        except BaseException as e:      # noqa: BLE001 - the parent raises it
+            err = e if isinstance(e, Exception) else RuntimeError(f"{type(e).__name__} in a sweep worker")
             try:
-                conn.send(("error", e))
+                pickle.loads(pickle.dumps(err))           # can the parent rebuild it?
             except Exception:
-                conn.send(("error", RuntimeError(f"{type(e).__name__}: {e}")))
+                err = RuntimeError(f"{type(e).__name__}: {e}")
+            conn.send(("error", err, traceback.format_exc()))
 
 
 def _die_with_parent(parent):
@@ -626,38 +644,51 @@ def _run_pool(workers, args, chunks, take):
     ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
     procs, conns, busy = [], [], {}
     pending = list(reversed(chunks))
+    from .outputs import signals_held
+    died = EnvironmentFailure("a sweep worker process died (killed, or out of memory); the finished rows are kept")
     try:
-        for _ in range(min(workers, len(chunks))):
-            a, b = ctx.Pipe()
-            p = ctx.Process(target=_worker, args=(b, os.getpid()), daemon=True)
-            p.start()
-            b.close()
-            procs.append(p)
-            conns.append(a)
+        with signals_held():            # Ctrl-C waits until every worker is forked and has its handlers
+            for _ in range(min(workers, len(chunks))):
+                a, b = ctx.Pipe()
+                p = ctx.Process(target=_worker, args=(b, os.getpid()), daemon=True)
+                p.start()
+                b.close()
+                procs.append(p)
+                conns.append(a)
         for c in conns:
             if pending:
-                c.send((*args, pending.pop()))
+                _send(c, (*args, pending.pop()), died)
                 busy[c] = True
         while busy:
             for c in wait(list(busy)):
                 try:
-                    kind, value = c.recv()
-                except EOFError:
-                    raise RuntimeError("a sweep worker process died (killed, or out of memory)") from None
-                if kind == "error":
-                    raise value
-                take(value)
+                    msg = c.recv()
+                except (EOFError, OSError):
+                    raise died from None
+                except Exception as e:              # a result that cannot be unpickled
+                    raise EnvironmentFailure(f"a sweep worker's answer could not be read ({e})") from None
+                if msg[0] == "error":
+                    if os.environ.get("COMPARE_DEBUG"):
+                        sys.stderr.write(f"in the sweep worker:\n{msg[2]}")
+                    raise msg[1]
+                take(msg[1])
                 if pending:
-                    c.send((*args, pending.pop()))
+                    _send(c, (*args, pending.pop()), died)
                 else:
                     del busy[c]
-                    c.send(None)
+                    _send(c, None, died)
     finally:
-        from .outputs import signals_held
         with signals_held():            # a second Ctrl-C must not leave workers running
             _stop(procs)
             for c in conns:
                 c.close()
+
+
+def _send(conn, obj, died):
+    try:
+        conn.send(obj)
+    except OSError:                     # the worker is gone (BrokenPipe, ConnectionReset)
+        raise died from None
 
 
 def _stop(procs):

@@ -275,3 +275,55 @@ def test_an_impatient_second_ctrl_c(tmp_path):
         time.sleep(0.3)
         assert not _group(p.pid) and not [q for q in kids if Path(f"/proc/{q}").exists()
                                           and Path(f"/proc/{q}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
+
+
+def test_ctrl_c_while_the_workers_start(tmp_path):
+    """Ctrl-C the moment the first worker exists (the parent forking, the child starting):
+    once lost in the fork (exit 0, the sweep ran on) or a worker's traceback and exit 2; now
+    130 every time."""
+    for k in range(8):
+        p = _start(["sweep", str(_spec(tmp_path)), "--out", str(tmp_path / f"sw{k}"), "--workers", "2"], tmp_path)
+        t0 = time.monotonic()
+        while not _children(p.pid) and p.poll() is None:
+            assert time.monotonic() - t0 < 60
+        os.killpg(p.pid, signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+        assert p.returncode == 130 and "Traceback" not in err, (k, p.returncode, err)
+        time.sleep(0.2)
+        assert not _group(p.pid)
+
+
+def test_a_worker_killed_by_the_system(tmp_path):
+    """A worker killed from outside (the OOM killer's SIGKILL): exit 2, one line, the finished
+    rows kept (once: 'internal error', exit 1)."""
+    out = tmp_path / "sw"
+    p = _start(["sweep", str(_spec(tmp_path)), "--out", str(out), "--workers", "2"], tmp_path)
+    _wait_for_line(p, "to run")
+    t0 = time.monotonic()
+    while len(_children(p.pid)) < 2:
+        assert time.monotonic() - t0 < 60
+    time.sleep(0.5)
+    os.kill(_children(p.pid)[0], signal.SIGKILL)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 2 and "Traceback" not in err and "worker process died" in err, (p.returncode, err)
+    assert "kept in results.csv" in err
+    time.sleep(0.2)
+    assert not _group(p.pid)
+
+
+def test_ctrl_c_while_the_program_starts(tmp_path):
+    """The `compare` program itself, Ctrl-C 0.1 to 0.4 s after it starts (its modules still
+    loading): 130 and one word, no traceback (once: a KeyboardInterrupt traceback, -2)."""
+    import shutil
+    exe = shutil.which("compare", path=os.path.dirname(sys.executable))
+    assert exe, "the compare program is installed beside the interpreter"
+    for k, delay in enumerate((0.1, 0.15, 0.2, 0.25, 0.3, 0.4)):
+        p = subprocess.Popen([exe, "run", "sand-404", "--only", "radial", "--cells", "20", "--out", f"o{k}"],
+                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             start_new_session=True)
+        time.sleep(delay)
+        os.killpg(p.pid, signal.SIGINT)
+        out, err = p.communicate(timeout=60)
+        assert "Traceback" not in err, (delay, err)
+        assert p.returncode == 130 or (p.returncode == 0 and (tmp_path / f"o{k}" / "metrics.json").exists()), \
+            (delay, p.returncode, err)

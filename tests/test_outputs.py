@@ -489,3 +489,85 @@ def test_numba_cache_falls_back_where_nothing_is_writable(tmp_path):
     assert r.returncode == 0 and r.stdout.strip() == "ejection", r.stderr
     warnings = [ln for ln in r.stderr.splitlines() if "RuntimeWarning" in ln]
     assert len(warnings) == 1 and "ejecta-numba-" in warnings[0] and str(tmp_path / "tmp") in warnings[0], r.stderr
+
+
+# -- found by the review of this policy ----------------------------------------------------
+
+def test_files_that_only_have_the_names_of_convergence_outputs(tmp_path, monkeypatch, capsys):
+    """A user's convergence.md or fem2d_mydata.json is not an old convergence output: its
+    records are checked, not its name (once: overwritten, and deleted by run --force)."""
+    monkeypatch.chdir(tmp_path)
+    for name, text in (("convergence.md", "my notes"), ("fem2d_mydata.json", "{}")):
+        d = tmp_path / name.split(".")[0]
+        d.mkdir()
+        (d / name).write_text(text)
+        before = snapshot(tmp_path)
+        code, err = run("convergence", "sand-404", "--cells", "25", "--resolutions", "none", "--out", str(d),
+                        capsys=capsys)
+        assert code == 2 and one_line_error(err) and name in err, err
+        code, err = radial_run(d, "--force", capsys=capsys)
+        assert code == 2 and one_line_error(err) and name in err, err
+        assert snapshot(tmp_path) == before
+
+
+def test_a_finished_run_named_like_an_incomplete_sibling_is_not_removed(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert run("run", "schooner", "--only", "radial", "--cells", "20", "--out", "q.incomplete", capsys=capsys)[0] == 0
+    before = snapshot(tmp_path / "q.incomplete")
+    code, err = radial_run("q", capsys=capsys)
+    assert code == 0 and snapshot(tmp_path / "q.incomplete") == before
+    assert "removed" not in capsys.readouterr().out
+
+
+def test_an_edited_output_file_counts_as_the_users(tmp_path, monkeypatch, capsys):
+    """report.md edited after the run, or a marker copied from elsewhere that names the user's
+    file: the file no longer matches what compare wrote (size and time), so it is kept."""
+    monkeypatch.chdir(tmp_path)
+    assert radial_run("o", capsys=capsys)[0] == 0
+    report = tmp_path / "o" / "report.md"
+    report.write_text(report.read_text() + "\nmy remark about the dome\n")
+    before = snapshot(tmp_path)
+    code, err = radial_run("o", capsys=capsys)
+    assert code == 2 and one_line_error(err) and "report.md" in err and "changed" in err
+    assert snapshot(tmp_path) == before
+    # a marker copied into a user's folder, naming the user's file
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("mine")
+    m = json.loads((tmp_path / "o" / MARKER).read_text())
+    m["files"]["notes.txt"] = m["files"]["metrics.json"]
+    (tmp_path / "mine" / MARKER).write_text(json.dumps(m))
+    before = snapshot(tmp_path / "mine")
+    code, err = radial_run("mine", capsys=capsys)
+    assert code == 2 and "notes.txt" in err and snapshot(tmp_path / "mine") == before
+
+
+def test_a_closed_stdout_does_not_lose_the_outputs(tmp_path):
+    """`compare run ... | head -1`: the reader goes away after the first line; the run goes on
+    and writes its outputs (once: exit 2, 'Broken pipe', nothing written)."""
+    r = subprocess.run(f'"{sys.executable}" -m compare.cli run sand-404 --only radial --cells 20 --out bp | head -1',
+                       shell=True, cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1])))
+    assert r.stdout.startswith("radial model") and r.stderr == "", r.stderr
+    assert json.loads((tmp_path / "bp" / "metrics.json").read_text())["radial"]["outcome"] == "ejection"
+
+
+def test_a_symbolic_link_loop(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "loop").symlink_to(tmp_path / "loop")
+    code, err = radial_run("loop", capsys=capsys)
+    assert code == 2 and one_line_error(err) and "loop" in err
+
+
+def test_a_mount_point_is_refused_before_the_work(tmp_path):
+    """compare run replaces its folder as a whole, which a mount point cannot be: refused at
+    once (once: exit 2 'Device or resource busy' after the whole computation)."""
+    if not ROOT or subprocess.run(["unshare", "-m", "true"], capture_output=True).returncode != 0:
+        pytest.skip("needs root and a private mount namespace to mount a folder")
+    mnt = tmp_path / "mnt"
+    mnt.mkdir()
+    sh = f'mount -t tmpfs tmpfs "{mnt}" && cd "{tmp_path}" && "$@"'
+    r = subprocess.run(["unshare", "-m", "--propagation", "private", "sh", "-c", sh, "sh", sys.executable, "-m",
+                        "compare.cli", "run", "sand-404", "--only", "radial", "--cells", "20", "--out", "mnt"],
+                       capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1])))
+    assert r.returncode == 2 and "mount point" in r.stderr and "radial model" not in r.stdout, (r.stdout, r.stderr)
