@@ -12,12 +12,12 @@ with the ordering kept and redone every time (LinearSolver.keep_ordering), one a
     python benchmarks/bench_factor.py [--resolution fine] [--repeat 5] [--steps 80]
 """
 import argparse
-import time
 
 import numpy as np
 import scipy.sparse.linalg as spla
 
 import fem2d
+from compare.timing import median_wall as median_time
 from fem2d import dome
 from fem2d.stepper import LinearSolver, Simulation
 from radial import load_scene
@@ -32,15 +32,6 @@ def tangent(scene, resolution):
     x = np.concatenate([np.zeros(st.pattern.Nu), st.p, [st.p1]])
     ev = sim._evaluate(st, x, 1e-4, tangent=True)
     return ev["K"].tocsr(), -ev["R"][st.pattern.free]
-
-
-def median_time(fn, repeat):
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return float(np.median(ts))
 
 
 def main(argv=None):

@@ -12,9 +12,10 @@ of `--repeat` runs in one process. The test suite had `locate < 3.0 s` for the f
     python benchmarks/bench_locate.py [--points 100000] [--repeat 5]
 """
 import argparse
-import time
 
 import numpy as np
+
+from compare.timing import timed as median_time
 import skfem
 
 from fem2d.transfer import Locator
@@ -32,15 +33,6 @@ def polar_mesh(n_rho, n_theta, a=A_IN, R=R_OUT):
     dl = np.stack([q[0] * np.sin(q[1]), C[1] - q[0] * np.cos(q[1])])
     dl[0, np.abs(dl[0]) < 1e-14] = 0.0
     return skfem.MeshTri2(dl, m2.t, sort_t=False)
-
-
-def median_time(fn, repeat):
-    ts, out = [], None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        ts.append(time.perf_counter() - t)
-    return float(np.median(ts)), out
 
 
 def main(argv=None):

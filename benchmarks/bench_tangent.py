@@ -14,23 +14,15 @@ residual alone (`tangent=False`, which now leaves them out). Times are the media
     python benchmarks/bench_tangent.py [--resolution fine] [--repeat 7]
 """
 import argparse
-import time
 
 import numpy as np
+
+from compare.timing import timed as median_time
 
 from fem2d import dome, stepper
 from fem2d.material import piola, return_map
 from fem2d.stepper import Simulation
 from radial import load_scene
-
-
-def median_time(fn, repeat):
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        ts.append(time.perf_counter() - t)
-    return float(np.median(ts)), out
 
 
 def main(argv=None):

@@ -148,13 +148,13 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
     return res
 
 
-def _first_step(values, rays, start, motion):
+def _first_step(values, arrays, start, motion):
     """The first step: the cavity wall moves by about motion * H under v0 and the gas's
-    acceleration (3.6) of the start."""
-    H, g = values["charge.depth"], values["ambient.gravity"]
-    N = rays.cells
+    acceleration (3.6) of the start. arrays: the kernel's Rays."""
+    H = values["charge.depth"]
+    N = arrays.M.size - 1
     S = eq.sum_squares(start.r1, start.r2)
-    a0 = eq.accel_pressure(start.p1, values["ambient.pressure"], S, 1.0 / (rays.rho * rays.M)) - g * np.cos(rays.theta)
+    a0 = eq.accel_pressure(start.p1, values["ambient.pressure"], S, arrays.inv_rho_M) - arrays.gcos
     scale = S / (3.0 * start.r1 * start.r1)
     v1 = np.abs(start.v0 * scale)[:N]
     a1 = np.abs(a0 * scale)[:N]
@@ -199,18 +199,18 @@ def _dome_stage(values, rays, start, out, *, cfl, motion, visc, hyper, max_steps
     n = rays.theta.size
     c, k = values["medium.cohesion"], values["medium.friction"]
     rise_break = values["model.breakdown_rise"] * values["charge.depth"]
+    arrays = rays.kernel_arrays()
     par = kernel.Params(p1_0=start.p1, V1_0=start.V1, V_fixed=rays.V_fixed, gamma=values["charge.gamma"],
                         p2=values["ambient.pressure"], rho=rays.rho, mu=values["medium.shear_modulus"], c=c, k=k,
                         H=values["charge.depth"], rise_break=rise_break, t_max=max_time(values, start.p1),
                         max_steps=int(max_steps), cfl=float(cfl), motion=float(motion),
-                        dt_first=_first_step(values, rays, start, motion), visc=float(visc), hyper=float(hyper),
+                        dt_first=_first_step(values, arrays, start, motion), visc=float(visc), hyper=float(hyper),
                         has_tau=(c > 0.0 or k > 0.0), has_g=values["ambient.gravity"] > 0.0, want_hist=want_hist)
     buffers = [np.zeros((2, n)) for _ in range(4)]
     for buf, x in zip(buffers, (start.r1, start.r2, start.v0)):
         buf[0] = x
     state = kernel.State(*buffers, work=np.zeros((kernel.N_WORK, n + 1)), fs=np.zeros(kernel.N_FS),
                          ist=np.zeros(kernel.N_IST, np.int64))
-    arrays = rays.kernel_arrays()
     budget = max(64, CHUNK_WORK // n)
     status = kernel.RUNNING
     while status == kernel.RUNNING:
