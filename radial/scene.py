@@ -97,6 +97,8 @@ SCHEMA: tuple[Key, ...] = (
         default=85.0, low=0.0, low_open=True, high=90.0, high_open=True),
     Key("model", "breakdown_rise", _F, "1", "the dome stage ends when the axis has risen by this fraction of H",
         default=0.5, low=0.0, low_open=True, high=2.0),
+    Key("model", "variant", "str", "", "which radial model: the paper's equations, or the energy-consistent "
+        "variant of docs/theory.md", default="paper", choices=("paper", "consistent")),
     Key("model", "max_time", _F, "s",
         "guard on the dome stage's duration (default: 40 x the larger of H sqrt(rho / p1) and sqrt(H / g))",
         optional=True, low=0.0, low_open=True),
