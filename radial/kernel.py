@@ -62,9 +62,11 @@ def _interp_state(s, r1a, r2a, va, ta, r1b, r2b, vb, tb, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _history_row(hist, row, t, dt, H, p1, V1, r1, r2, v, tau, taulim, M, wm, dc, gcos, wtau,
-                 dplast, rho, half_pi_rho, has_g, vol_half, mu):
-    """Append one row of scalar diagnostics (only when histories were asked for)."""
+def _history_row(hist, row, t, dt, H, p1, V1, r1, r2, v, M, wm, dc, gcos, wtau, dplast, eel, pfrac,
+                 half_pi_rho, has_g):
+    """Append one row of scalar diagnostics (only when histories were asked for); eel, the
+    elastic energy of the deviator, and pfrac, the fraction of the medium at yield, come from
+    the variant's own stresses (_shear_state for the paper's)."""
     n = r1.shape[0]
     ke = 0.0
     kef = 0.0
@@ -77,16 +79,6 @@ def _history_row(hist, row, t, dt, H, p1, V1, r1, r2, v, tau, taulim, M, wm, dc,
         kef += half_pi_rho * dc[i] * Q * Q * (M[i] / S) / (r1[i] * r2[i])
         if has_g:
             peg += wm[i] * gcos[i] * centre_of_mass(r1[i], r2[i])
-    eel = 0.0      # elastic energy of the shear stress, sum V_j tau0^2 / (2 mu)
-    for j in range(n - 1):
-        eel += vol_half[j] * tau[j] * tau[j]
-    eel /= 2.0 * mu
-    nplast = 0
-    for j in range(n - 1):
-        if taulim[j] > 0.0 and abs(tau[j]) >= taulim[j] * (1.0 - 1e-12):
-            nplast += 1
-        elif taulim[j] == 0.0:
-            nplast += 1
     S0 = sum_squares(r1[0], r2[0])
     hist[row, H_T] = t
     hist[row, H_RISE] = r2[0] - H
@@ -97,10 +89,28 @@ def _history_row(hist, row, t, dt, H, p1, V1, r1, r2, v, tau, taulim, M, wm, dc,
     hist[row, H_KEFIELD] = kef
     hist[row, H_PEG] = peg
     hist[row, H_WTAU] = wtau
-    hist[row, H_PLASTIC] = nplast / (n - 1)
+    hist[row, H_PLASTIC] = pfrac
     hist[row, H_DT] = dt
     hist[row, H_DPLAST] = dplast
     hist[row, H_EEL] = eel
+
+
+@njit(cache=True, error_model="numpy")
+def _shear_state(tau, taulim, vol_half, mu):
+    """The paper variant's elastic energy of the shear stress, sum V_j tau0^2 / (2 mu), and the
+    fraction of the half nodes at the Coulomb limit (3.8)."""
+    n = tau.shape[0]
+    eel = 0.0
+    for j in range(n - 1):
+        eel += vol_half[j] * tau[j] * tau[j]
+    eel /= 2.0 * mu
+    nplast = 0
+    for j in range(n - 1):
+        if taulim[j] > 0.0 and abs(tau[j]) >= taulim[j] * (1.0 - 1e-12):
+            nplast += 1
+        elif taulim[j] == 0.0:
+            nplast += 1
+    return eel, nplast / (n - 1)
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
@@ -388,8 +398,9 @@ def run_dome(rays, par, outs, state, budget):
         acc[N] = 0.0
         hrow = 0
         if want_hist:
-            _history_row(hist, 0, 0.0, 0.0, H, p1, V1_0, r1s[0], r2s[0], vs[0], taus[0], taulim, M,
-                         wm, dc, gcos, 0.0, 0.0, rho, half_pi_rho, has_g, vol_half, mu)
+            eel, pfrac = _shear_state(taus[0], taulim, vol_half, mu)
+            _history_row(hist, 0, 0.0, 0.0, H, p1, V1_0, r1s[0], r2s[0], vs[0], M, wm, dc, gcos, 0.0, 0.0,
+                         eel, pfrac, half_pi_rho, has_g)
             hrow = 1
         fs[F_P1] = p1
         fs[F_V1] = V1_0
@@ -542,11 +553,13 @@ def run_dome(rays, par, outs, state, budget):
                 hstride *= 2
             if steps % hstride == 0 or status != RUNNING:
                 if status == BREAKDOWN or status == STOPPED:
-                    _history_row(hist, hrow, t, dt, H, p1, V1, final[0], final[1], final[2],
-                                 final[3], taulim, M, wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g, vol_half, mu)
+                    eel, pfrac = _shear_state(final[3], taulim, vol_half, mu)
+                    _history_row(hist, hrow, t, dt, H, p1, V1, final[0], final[1], final[2], M, wm, dc, gcos,
+                                 wtau, dplast, eel, pfrac, half_pi_rho, has_g)
                 else:
-                    _history_row(hist, hrow, t, dt, H, p1, V1, r1n, r2n, vn, tn, taulim, M,
-                                 wm, dc, gcos, wtau, dplast, rho, half_pi_rho, has_g, vol_half, mu)
+                    eel, pfrac = _shear_state(tn, taulim, vol_half, mu)
+                    _history_row(hist, hrow, t, dt, H, p1, V1, r1n, r2n, vn, M, wm, dc, gcos, wtau, dplast,
+                                 eel, pfrac, half_pi_rho, has_g)
                 hrow += 1
         r1c, r1n = r1n, r1c
         r2c, r2n = r2n, r2c

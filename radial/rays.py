@@ -93,6 +93,31 @@ class RaySet:
                     gcos=self.g * np.cos(self.theta), dc=dc, wm=self.mass, sin_half=np.sin(self.half),
                     dtheta_half=self.dtheta, vol_half=self.vol_half)
 
+    def consistent_arrays(self, r1_0: float, nq: int):
+        """The consistent variant's points (radial.consistent.ConsRays): nq material points a
+        ray, labelled by their initial radius, uniform in log r from r1(0) to r2(0) (midpoints);
+        their weights are the volume per steradian, sum = M / 3 (2.6)."""
+        from .consistent import ConsRays
+        n = self.theta.size
+        r2_0 = np.cbrt(r1_0 ** 3 + self.M)
+        L = np.log(r2_0 / r1_0)
+        eta = (np.arange(nq) + 0.5) / nq
+        rinit = r1_0 * np.exp(np.outer(L, eta))
+        rinit3 = rinit ** 3
+        W = rinit3 * (L / nq)[:, None]
+        W *= (self.M / 3.0 / W.sum(axis=1))[:, None]
+        Wh = np.zeros_like(W)
+        Wh[:-1] = 0.5 * (W[:-1] + W[1:])
+        dcos = np.zeros(n)
+        dcos[:-1] = np.cos(self.theta[:-1]) - np.cos(self.theta[1:])
+        half_geom = np.zeros((n, 2))
+        half_geom[:-1, 0] = dcos[:-1] / self.dtheta
+        half_geom[:-1, 1] = self.dtheta
+        half_geom[-1, 1] = 1.0
+        return ConsRays(rinit3=rinit3, W=W, Wh=Wh, vol_n=2.0 * math.pi * self.dc[:, None] * W,
+                        vol_h=2.0 * math.pi * dcos[:, None] * Wh, half_geom=half_geom,
+                        rho_g_cos=self.rho * self.g * np.cos(self.theta), r1_0_3=np.full(n, r1_0 ** 3))
+
     def cavity_volume(self, r1) -> float:
         """V1 of (3.9): the moving cones and the fixed part beyond theta0."""
         return self.V_fixed + 2.0 * math.pi / 3.0 * float(np.sum(r1 ** 3 * self.dc))

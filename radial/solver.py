@@ -23,7 +23,7 @@ import time as _time
 import numpy as np
 
 from . import equations as eq
-from . import kernel
+from . import consistent, kernel
 from .ballistics import ballistic_stage
 from .problem import RADIAL_OUTCOMES, CraterResult, Profile, cavity_pressure_at_start, characteristic_time, \
     max_time, rise_label
@@ -211,10 +211,19 @@ def _dome_stage(values, rays, start, out, *, cfl, motion, visc, hyper, max_steps
         buf[0] = x
     state = kernel.State(*buffers, work=np.zeros((kernel.N_WORK, n + 1)), fs=np.zeros(kernel.N_FS),
                          ist=np.zeros(kernel.N_IST, np.int64))
-    budget = max(64, CHUNK_WORK // n)
     status = kernel.RUNNING
-    while status == kernel.RUNNING:
-        status = kernel.run_dome(arrays, par, out.arrays, state, budget)
+    if values["model.variant"] == "consistent":
+        # docs/theory.md, "The energy-consistent variant": the points cost NQ x a node-step
+        cr = rays.consistent_arrays(values["charge.cavity_radius"], consistent.NQ)
+        cs = consistent.ConsState(P=np.zeros(n), **{f: np.zeros((n, consistent.NQ))
+                                                    for f in consistent.ConsState._fields[1:]})
+        budget = max(16, CHUNK_WORK // (n * consistent.NQ))
+        while status == kernel.RUNNING:
+            status = consistent.run_dome_consistent(arrays, cr, par, out.arrays, state, cs, budget)
+    else:
+        budget = max(64, CHUNK_WORK // n)
+        while status == kernel.RUNNING:
+            status = kernel.run_dome(arrays, par, out.arrays, state, budget)
     return status, kernel.End(*out.arrays.scal)
 
 

@@ -1,0 +1,511 @@
+"""The stepping kernel of the energy-consistent radial variant (model.variant = "consistent").
+
+The derivation is in docs/theory.md, "The energy-consistent variant"; the equations (C1)-(C8)
+are in radial.equations. The same rays, grid, start and ballistic stage as the paper's kernel
+(radial.kernel), the same outputs (r1, r2, v0 = 3 Q / S, a mean tau of the half nodes), the same
+outcome words; what differs:
+
+- each ray's unknown is its flux Q (q = r1^3 / 3, dq/dt = Q), with the field's inertia
+  rho K Q^2 / 2 (C1) and the convective term (C2): the Lagrangian of the field v_r = Q / r^2;
+- the deviator has the two modes of that field: the normal mode sigma_n of each ray's own
+  stretching, at the ray's points, and the shear tau = s_r_theta between rays, at the half
+  nodes' points, both with the elastic rates (C4) of the same flux that they resist, so that the
+  forces (C5) are the exact virtual power of the stresses: the inter-ray forces can never do
+  more work than the elastic energy they stored;
+- one yield condition on the whole deviator (C7), at each point, with the pressure (C6) of the
+  ray's radial momentum balance, which holds the overburden rho g depth;
+- the points of a ray are material points labelled by their initial radius, uniform in
+  log r from r1(0) to r2(0) (midpoints; NQ of them); r^3 - r1^3 is constant for each
+  (incompressible), so their volumes never change.
+
+Time: the generalised leapfrog (Stormer-Verlet for a Hamiltonian that is not separable): the
+first kick implicit in P^{n+1/2} (a quadratic, solved in closed form), the drift of q by the mean
+of the fluxes at both ends, the stresses at the new geometry (elastic trial, then the return to
+the yield surface), the second kick explicit. The step obeys the motion limit of the paper's
+kernel and the CFL limit of the variant's own shear waves (C8).
+"""
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from .equations import (SQRT6, adiabat, consistent_wave_speed2, convective_factor, field_inertia,
+                        inviscid_acceleration, normal_rate, normal_return, point_pressure, ray_force, shear_rate,
+                        sum_squares, surface_speed, yield_scale)
+from .kernel import (W_TAULIM, BREAKDOWN, F_DPLAST, F_DTFREE, F_FLOOR, F_MINDT2, F_P1, F_T, F_V1, F_WTAU, FAILED,
+                     FLOOR, FAST, H_DT, I_HROW, I_HSTRIDE, I_KRISE, I_KTIME, I_NHELD, I_PARITY, I_STARTED,
+                     I_STATUS, I_STEPS, N_HIST, RUNNING, STEP_LIMIT, STOPPED, TIMEOUT, W_ACC, W_HELD, W_QH,
+                     W_R1H, W_R2H, W_VH, _history_row, _interp_state)
+
+__all__ = ["ConsRays", "ConsState", "NQ", "run_dome_consistent"]
+
+# points along each ray (verified by benchmarks/consistent_points.py: R+ moves < 0.5% from 8 to 32)
+NQ = 8
+
+ConsRays = namedtuple("ConsRays", "rinit3 W Wh vol_n vol_h half_geom rho_g_cos r1_0_3")
+ConsRays.__doc__ = """The variant's per-point arrays (radial.rays.RaySet.consistent_arrays): the initial
+r^3 of each ray's points (n, NQ); their weights W (sum_q W = M / 3, so that the point's volume is
+2 pi dc W) and the half nodes' weights Wh (the mean of the neighbours'); the points' volumes at
+the nodes and at the half nodes; half_geom (n, 2): (cos theta_j - cos theta_{j+1}) / dtheta_j
+and dtheta_j; rho g cos theta; r1(0)^3."""
+ConsState = namedtuple("ConsState", "P rq sn tau snt taut Yn")
+ConsState.__doc__ = """The variant's state between calls: the rays' momenta P (n,), the points'
+radii rq, the normal deviator sn at the nodes' points and tau at the half nodes' points (n, NQ),
+and work arrays for the trial stresses and the yield stress."""
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy")
+def _cbrt_newton(x, guess):
+    """x^(1/3) by two Newton steps from a close guess (the last step's value)."""
+    r = guess
+    r -= (r * r * r - x) / (3.0 * r * r)
+    r -= (r * r * r - x) / (3.0 * r * r)
+    return r
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy")
+def _stresses(N, dt, mu, rho, c, k, p1, p2, M, dc, cr, cs, r1c, r1n, r2n, Qh, Qn, Nlag, Glag, want):
+    """(C4)-(C7) over the step at the new geometry: elastic trials of sigma_n and tau from the
+    midpoint flux Qh; the pressure (C6) at each point from the last step's dQ/dt and stresses
+    (its own share - 2 sigma_n / sqrt(6) taken in the return); the returns (C7), the normal mode
+    first; then the forces (C5): the normal resistance N_i of each ray and the fluxes F_{j+1/2} of
+    the half nodes. With `want`, also the step's plastic work, the elastic energy and the
+    fraction of the points at yield. Returns (N, F, plastic work, elastic energy, fraction,
+    min dt^2 of (C8))."""
+    nq = cr.rinit3.shape[1]
+    n = N + 1
+    Nn = np.zeros(n)
+    F = np.zeros(n + 1)           # F[j + 1] = F_{j+1/2}; F[0] = 0 (symmetry)
+    Fp = np.zeros((n + 1, nq))    # the part r1..r of F (the last step's tau), for (C6)
+    diss = 0.0
+    eel = 0.0
+    nplast = 0
+    # --- the half nodes' points: trial tau, and the last step's partial fluxes -----------------
+    for j in range(N):
+        dQ = (Qh[j + 1] - Qh[j]) / cr.half_geom[j, 1]
+        dm = 0.25 * ((r1c[j] ** 3 + r1n[j] ** 3 + r1c[j + 1] ** 3 + r1n[j + 1] ** 3)
+                     - 2.0 * (cr.r1_0_3[j] + cr.r1_0_3[j + 1]))
+        acc = 0.0
+        for q in range(nq):
+            r3m = 0.5 * (cr.rinit3[j, q] + cr.rinit3[j + 1, q]) + dm
+            w = cr.Wh[j, q] * cs.tau[j, q] / r3m
+            Fp[j + 1, q] = cr.half_geom[j, 0] * (acc + 0.5 * w)
+            acc += w
+            cs.taut[j, q] = cs.tau[j, q] + dt * shear_rate(mu, dQ, r3m)                           # (C4)
+    # --- the nodes' points, from the cavity out: radii, trial sigma_n, pressure (C6) with this
+    # step's sigma_n inside the point (so no lag feeds back into the yield), the normal return
+    for i in range(n):
+        d_old = r1c[i] * r1c[i] * r1c[i] - cr.r1_0_3[i]
+        d_new = r1n[i] * r1n[i] * r1n[i] - cr.r1_0_3[i]
+        S = sum_squares(r1n[i], r2n[i])
+        K = field_inertia(M[i], S, r1n[i], r2n[i])
+        qd = inviscid_acceleration(p1, p2, rho, K, convective_factor(M[i], S, r1n[i], r2n[i]), cr.rho_g_cos[i],
+                                   r2n[i] - r1n[i], Qn[i])
+        acc = 0.0
+        for q in range(nq):
+            r3m = cr.rinit3[i, q] + 0.5 * (d_old + d_new)
+            r3n = cr.rinit3[i, q] + d_new
+            rr = _cbrt_newton(r3n, cs.rq[i, q])
+            cs.rq[i, q] = rr
+            s0 = cs.sn[i, q]
+            st = s0 + dt * normal_rate(mu, Qh[i], r3m)                                            # (C4)
+            cs.snt[i, q] = st
+            wq = cr.W[i, q] / r3n                      # int dr / r over the point's cell
+            gp = (Fp[i + 1, q] - Fp[i, q]) / dc[i] if i < N else 0.0
+            p = point_pressure(p1, rho, qd, Qn[i], K, r1n[i], rr, cr.rho_g_cos[i], Nlag[i], acc, Glag[i], gp)
+            if i < N:
+                if i == 0:
+                    t2 = cs.taut[0, q] * cs.taut[0, q]
+                else:
+                    t2 = 0.5 * (cs.taut[i - 1, q] * cs.taut[i - 1, q] + cs.taut[i, q] * cs.taut[i, q])
+                s, y = normal_return(st, math.sqrt(t2), c + k * p, k * (2.0 / SQRT6 + 0.5 * SQRT6 * wq))  # (C7)
+                cs.sn[i, q] = s
+                cs.Yn[i, q] = y
+                acc += wq * s
+                if want:
+                    v = cr.vol_n[i, q]
+                    # the plastic work of the step with the kicks' trapezoidal stress (docs/theory.md)
+                    diss += v * (s0 + s) * (st - s) / (4.0 * mu)
+                    eel += v * s * s / (4.0 * mu)
+                    if s != st:
+                        nplast += 1
+            else:
+                y = c + k * p
+                cs.Yn[i, q] = y if y > 0.0 else 0.0
+    # --- the shear return (C7), with the nodes' sigma_n and yield stress ---------------------
+    for j in range(N):
+        for q in range(nq):
+            tt = cs.taut[j, q]
+            s2 = 0.5 * (cs.sn[j, q] * cs.sn[j, q] + cs.sn[j + 1, q] * cs.sn[j + 1, q])
+            Y = 0.5 * (cs.Yn[j, q] + cs.Yn[j + 1, q])
+            b = yield_scale(math.sqrt(s2), tt, Y)
+            s = b * tt
+            if want:
+                v = cr.vol_h[j, q]
+                diss += v * (cs.tau[j, q] + s) * (tt - s) / (2.0 * mu)
+                eel += v * s * s / (2.0 * mu)
+            cs.tau[j, q] = s
+    # --- the forces (C5) at the new geometry, and the CFL limit (C8) ---------------------------
+    for i in range(N):
+        d_new = r1n[i] * r1n[i] * r1n[i] - cr.r1_0_3[i]
+        acc = 0.0
+        for q in range(nq):
+            acc += cr.W[i, q] * cs.sn[i, q] / (cr.rinit3[i, q] + d_new)
+        Nn[i] = SQRT6 * acc
+    mdt2 = 1e300
+    for j in range(N):
+        dm = 0.5 * (r1n[j] ** 3 + r1n[j + 1] ** 3 - cr.r1_0_3[j] - cr.r1_0_3[j + 1])
+        acc = 0.0
+        for q in range(nq):
+            acc += cr.Wh[j, q] * cs.tau[j, q] / (0.5 * (cr.rinit3[j, q] + cr.rinit3[j + 1, q]) + dm)
+        F[j + 1] = cr.half_geom[j, 0] * acc
+        a1 = 0.5 * (r1n[j] + r1n[j + 1])
+        a2 = 0.5 * (r2n[j] + r2n[j + 1])
+        w2 = consistent_wave_speed2(mu, rho, sum_squares(a1, a2), a1, a2)                          # (C8)
+        m = cr.half_geom[j, 1] * cr.half_geom[j, 1] / w2
+        mdt2 = m if m < mdt2 else mdt2
+    return Nn, F, diss, eel, nplast / max(1, N * nq), mdt2
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy")
+def _mean_tau(N, cr, cs, out):
+    """The volume-weighted mean tau of each half node (the outputs' fourth row)."""
+    nq = cr.rinit3.shape[1]
+    for j in range(N):
+        a = 0.0
+        b = 0.0
+        for q in range(nq):
+            a += cr.vol_h[j, q] * cs.tau[j, q]
+            b += cr.vol_h[j, q]
+        out[j] = a / b if b > 0.0 else 0.0
+    out[N] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
+    """The consistent variant's dome stage, with the same calling convention as
+    radial.kernel.run_dome (resumable in chunks of `budget` steps; the state lives in the
+    arguments). rays: kernel.Rays; cr: ConsRays; par: kernel.Params; outs: kernel.Outputs;
+    state: kernel.State; cs: ConsState."""
+    M, dc, wm, gcos = rays.M, rays.dc, rays.wm, rays.gcos
+    p1_0, V1_0, V_fixed, gamma, p2 = par.p1_0, par.V1_0, par.V_fixed, par.gamma, par.p2
+    rho, mu, c, k, H = par.rho, par.mu, par.c, par.k, par.H
+    rise_break, t_max, max_steps, cfl, motion = par.rise_break, par.t_max, par.max_steps, par.cfl, par.motion
+    has_tau, has_g, want_hist = par.has_tau, par.has_g, par.want_hist
+    rise_levels, rise_out, rise_time, time_levels = outs.rise_levels, outs.rise_out, outs.rise_time, outs.time_levels
+    time_out, hist, final, scal = outs.time_out, outs.hist, outs.final, outs.scal
+    r1s, r2s, vs, taus, work, fs, ist = state.r1s, state.r2s, state.vs, state.taus, state.work, state.fs, state.ist
+    n = r1s.shape[1]
+    N = n - 1
+    P = cs.P
+    Ph = work[W_VH, :n]        # P^{n+1/2}
+    Qh = work[W_QH, :n]        # the drift's mean flux
+    Qn = work[W_R1H, :n]       # the flux at the new geometry with P^{n+1/2}
+    G = work[W_R2H, :n]        # the inter-ray force per steradian, (F_{i+1/2} - F_{i-1/2}) / dc_i
+    Fx = work[W_ACC, :n]       # the generalised force (C3) without the convective term
+    Nlag = work[W_TAULIM, :n]  # N of (C5) at the end of the last step, for the pressure (C6)
+    held_f = work[W_HELD, :n]
+    held = np.zeros(n, np.bool_)
+    for i in range(n):
+        held[i] = held_f[i] != 0.0
+    two_pi_3 = 2.0 * math.pi / 3.0
+    half_pi_rho = math.pi * rho
+    nrise = rise_levels.shape[0]
+    ntime = time_levels.shape[0]
+    hcap = hist.shape[0]
+    lim_d = motion * H
+    if ist[I_STARTED] == 0:
+        for i in range(n):
+            r1s[1, i] = r1s[0, i]
+            r2s[1, i] = r2s[0, i]
+            vs[1, i] = vs[0, i]
+            taus[0, i] = 0.0
+            taus[1, i] = 0.0
+            S = sum_squares(r1s[0, i], r2s[0, i])
+            Q = S * vs[0, i] / 3.0
+            P[i] = rho * field_inertia(M[i], S, r1s[0, i], r2s[0, i]) * Q if i < N else 0.0        # (C1)
+            Qn[i] = Q if i < N else 0.0
+            for q in range(cr.rinit3.shape[1]):
+                cs.rq[i, q] = np.cbrt(cr.rinit3[i, q])
+                cs.sn[i, q] = 0.0
+                cs.tau[i, q] = 0.0
+        fs[F_FLOOR] = FLOOR * r1s[0, 0]
+        ktime = 0
+        while ktime < ntime and time_levels[ktime] <= 0.0:
+            _interp_state(0.0, r1s[0], r2s[0], vs[0], taus[0], r1s[0], r2s[0], vs[0], taus[0], time_out[ktime])
+            ktime += 1
+        min_dt2 = 1e300
+        for j in range(N):
+            a1 = 0.5 * (r1s[0, j] + r1s[0, j + 1])
+            a2 = 0.5 * (r2s[0, j] + r2s[0, j + 1])
+            m = cr.half_geom[j, 1] ** 2 / consistent_wave_speed2(mu, rho, sum_squares(a1, a2), a1, a2)
+            min_dt2 = m if m < min_dt2 else min_dt2
+        for i in range(n):
+            G[i] = 0.0
+            Fx[i] = ray_force(p1_0, p2, cr.rho_g_cos[i], r2s[0, i] - r1s[0, i], 0.0, 0.0)
+            Nlag[i] = 0.0
+        hrow = 0
+        if want_hist:
+            _history_row(hist, 0, 0.0, 0.0, H, p1_0, V1_0, r1s[0], r2s[0], vs[0], M, wm, dc, gcos, 0.0, 0.0,
+                         0.0, 0.0, half_pi_rho, has_g)
+            hrow = 1
+        fs[F_P1] = p1_0
+        fs[F_V1] = V1_0
+        fs[F_T] = 0.0
+        fs[F_WTAU] = 0.0
+        fs[F_DPLAST] = 0.0
+        fs[F_MINDT2] = min_dt2
+        fs[F_DTFREE] = par.dt_first
+        ist[I_STARTED] = 1
+        ist[I_STATUS] = RUNNING
+        ist[I_STEPS] = 0
+        ist[I_KRISE] = 0
+        ist[I_KTIME] = ktime
+        ist[I_HROW] = hrow
+        ist[I_HSTRIDE] = 1
+        ist[I_NHELD] = 0
+        ist[I_PARITY] = 0
+    par_ = ist[I_PARITY]
+    r1c = r1s[par_]
+    r2c = r2s[par_]
+    vc = vs[par_]
+    tc = taus[par_]
+    r1n = r1s[1 - par_]
+    r2n = r2s[1 - par_]
+    vn = vs[1 - par_]
+    tn = taus[1 - par_]
+    p1 = fs[F_P1]
+    V1 = fs[F_V1]
+    t = fs[F_T]
+    wtau = fs[F_WTAU]
+    dplast = fs[F_DPLAST]
+    min_dt2 = fs[F_MINDT2]
+    dt_free = fs[F_DTFREE]
+    r1_floor = fs[F_FLOOR]
+    status = ist[I_STATUS]
+    steps = ist[I_STEPS]
+    krise = ist[I_KRISE]
+    ktime = ist[I_KTIME]
+    hrow = ist[I_HROW]
+    hstride = ist[I_HSTRIDE]
+    n_held_steps = ist[I_NHELD]
+    eel = 0.0
+    pfrac = 0.0
+    stop_at = steps + budget
+    while status == RUNNING and steps < stop_at:
+        dt = dt_free
+        if has_tau:
+            dt_cfl = cfl * math.sqrt(min_dt2)                                                      # (C8)
+            if dt > dt_cfl:
+                dt = dt_cfl
+        if t + dt > t_max:
+            dt = t_max - t
+        hit_time = False
+        if ktime < ntime and t + dt >= time_levels[ktime]:
+            dt = time_levels[ktime] - t
+            hit_time = True
+        if dt <= 0.0:
+            dt = 1e-300
+        # --- first kick (implicit in P^{n+1/2}: P_h = b - a P_h^2) and the drift of q ------------
+        V = 0.0
+        dmax = 0.0
+        e1min = 1e300
+        for i in range(N):
+            a1 = r1c[i]
+            a2 = r2c[i]
+            S = sum_squares(a1, a2)
+            K = field_inertia(M[i], S, a1, a2)
+            conv = convective_factor(M[i], S, a1, a2)
+            b = P[i] + 0.5 * dt * Fx[i]
+            a = dt * conv / (4.0 * rho * K * K)
+            disc = 1.0 + 4.0 * a * b
+            if disc > 0.0:
+                ph = 2.0 * b / (1.0 + math.sqrt(disc))
+            else:                          # no real root: the explicit kick
+                Q0 = P[i] / (rho * K)
+                ph = P[i] + 0.5 * dt * (Fx[i] - 0.5 * rho * Q0 * Q0 * conv)
+            Ph[i] = ph
+            Qa = ph / (rho * K)
+            c3 = a1 * a1 * a1 + 3.0 * dt * Qa          # q = r1^3 / 3, dq/dt = Q
+            if not c3 > 0.0:
+                c3 = 1e-30 * a1 * a1 * a1
+            b1 = _cbrt_newton(c3, a1)
+            b2 = _cbrt_newton(c3 + M[i], a2)
+            Sb = sum_squares(b1, b2)
+            Qb = ph / (rho * field_inertia(M[i], Sb, b1, b2))
+            c3 = a1 * a1 * a1 + 1.5 * dt * (Qa + Qb)
+            if not c3 > 0.0:
+                c3 = 1e-30 * a1 * a1 * a1
+            e1 = _cbrt_newton(c3, b1)
+            e2 = _cbrt_newton(c3 + M[i], b2)
+            r1n[i] = e1
+            r2n[i] = e2
+            Qh[i] = 0.5 * (Qa + Qb)
+            V += c3 * dc[i]
+            d = abs(e1 - a1)
+            dmax = d if d > dmax else dmax
+            e1min = e1 if e1 < e1min else e1min
+        Ph[N] = 0.0
+        Qh[N] = 0.0
+        r1n[N] = r1c[N]
+        r2n[N] = r2c[N]
+        nheld = 0
+        if e1min < r1_floor:
+            for i in range(N):
+                held[i] = False
+                if r1n[i] < r1_floor:
+                    V += (r1_floor ** 3 - r1n[i] ** 3) * dc[i]
+                    r1n[i] = r1_floor
+                    r2n[i] = np.cbrt(r1_floor ** 3 + M[i])
+                    if Ph[i] < 0.0:
+                        Ph[i] = 0.0
+                    Qh[i] = 0.0
+                    held[i] = True
+                    nheld += 1
+            n_held_steps += 1
+            e1min = r1_floor
+        bad = not e1min > 0.0
+        V += r1n[N] ** 3 * dc[N]
+        V1n = V_fixed + two_pi_3 * V
+        p1n = adiabat(p1_0, V1_0, V1n, gamma)                                                      # (3.9)
+        if bad or not (V1n > 0.0) or not math.isfinite(p1n):
+            status = FAILED
+            break
+        # --- the flux at the new geometry with P^{n+1/2}, then the stresses (C4)-(C7) ----------
+        for i in range(N):
+            S = sum_squares(r1n[i], r2n[i])
+            Qn[i] = Ph[i] / (rho * field_inertia(M[i], S, r1n[i], r2n[i]))
+        Qn[N] = 0.0
+        if has_tau:
+            Nn, Fj, diss, eel, pfrac, min_dt2 = _stresses(N, dt, mu, rho, c, k, p1n, p2, M, dc, cr, cs, r1c, r1n, r2n,
+                                                          Qh, Qn, Nlag, G, want_hist)
+            dplast += diss
+        # --- the new force (C3) and the second kick ------------------------------------------
+        wstep = 0.0
+        for i in range(N):
+            S = sum_squares(r1n[i], r2n[i])
+            Mi = M[i]
+            K = field_inertia(Mi, S, r1n[i], r2n[i])
+            conv = convective_factor(Mi, S, r1n[i], r2n[i])
+            nn = 0.0
+            gi = 0.0
+            if has_tau:
+                nn = Nn[i]
+                gi = (Fj[i + 1] - Fj[i]) / dc[i]
+            fx = ray_force(p1n, p2, cr.rho_g_cos[i], r2n[i] - r1n[i], nn, gi)   # (C3)
+            if want_hist and has_tau:
+                # work against the inter-ray forces, trapezoidal in time (the kicks' own rule)
+                Qc = P[i] / (rho * field_inertia(Mi, sum_squares(r1c[i], r2c[i]), r1c[i], r2c[i]))
+                wstep += dc[i] * (Qc * G[i] + Qn[i] * gi)
+            G[i] = gi
+            Fx[i] = fx
+            Qq = Qn[i]
+            pn = Ph[i] + 0.5 * dt * (fx - 0.5 * rho * Qq * Qq * conv)
+            if held[i] and nheld > 0 and pn < 0.0:
+                pn = 0.0
+            P[i] = pn
+            if has_tau:
+                Nlag[i] = nn
+            vn[i] = 3.0 * pn / (rho * K * S)                          # v0 = 3 Q / S, the ray's mean velocity
+        vn[N] = 0.0
+        P[N] = 0.0
+        wtau -= math.pi * dt * wstep
+        if has_tau:
+            _mean_tau(N, cr, cs, tn)
+        else:
+            for j in range(n):
+                tn[j] = 0.0
+        t_old = t
+        t += dt
+        steps += 1
+        p1_old = p1
+        V1_old = V1
+        p1 = p1n
+        V1 = V1n
+        # --- outputs, breakdown, stop (as radial.kernel.run_dome) ------------------------------
+        rise_c = r2c[0] - H
+        rise_n = r2n[0] - H
+        while krise < nrise and rise_n >= rise_levels[krise] and rise_n > rise_c:
+            s = (rise_levels[krise] - rise_c) / (rise_n - rise_c)
+            s = min(max(s, 0.0), 1.0)
+            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, rise_out[krise])
+            rise_time[krise] = t_old + s * dt
+            krise += 1
+        if hit_time:
+            _interp_state(1.0, r1c, r2c, vc, tc, r1n, r2n, vn, tn, time_out[ktime])
+            ktime += 1
+        v_apex_c = surface_speed(r2c[0], sum_squares(r1c[0], r2c[0]), vc[0])
+        v_apex_n = surface_speed(r2n[0], sum_squares(r1n[0], r2n[0]), vn[0])
+        if rise_n >= rise_break:
+            s = (rise_break - rise_c) / (rise_n - rise_c) if rise_n > rise_c else 1.0
+            s = min(max(s, 0.0), 1.0)
+            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, final)
+            t = t_old + s * dt
+            p1 = p1_old + s * (p1n - p1_old)
+            V1 = V1_old + s * (V1n - V1_old)
+            status = BREAKDOWN
+        elif v_apex_n <= 0.0:
+            s = v_apex_c / (v_apex_c - v_apex_n) if v_apex_c > v_apex_n else 1.0
+            s = min(max(s, 0.0), 1.0)
+            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, final)
+            t = t_old + s * dt
+            p1 = p1_old + s * (p1n - p1_old)
+            V1 = V1_old + s * (V1n - V1_old)
+            status = STOPPED
+        elif t >= t_max:
+            status = TIMEOUT
+        elif steps >= max_steps:
+            status = STEP_LIMIT
+        if want_hist:
+            if hrow >= hcap:
+                for qq in range(hcap // 2):
+                    for col in range(N_HIST):
+                        hist[qq, col] = hist[2 * qq, col]
+                hrow = hcap // 2
+                hstride *= 2
+            if steps % hstride == 0 or status != RUNNING:
+                # the energies are those of the step's end (not interpolated to breakdown)
+                _history_row(hist, hrow, t_old + dt, dt, H, p1n, V1n, r1n, r2n, vn, M, wm, dc, gcos, wtau,
+                             dplast, eel, pfrac, half_pi_rho, has_g)
+                hist[hrow, H_DT] = dt
+                hrow += 1
+        r1c, r1n = r1n, r1c
+        r2c, r2n = r2n, r2c
+        vc, vn = vn, vc
+        tc, tn = tn, tc
+        par_ = 1 - par_
+        est = dt * lim_d / dmax if dmax > 0.0 else 1e300
+        dt_free = min(est, 1.25 * dt_free)
+    ist[I_PARITY] = par_
+    fs[F_P1] = p1
+    fs[F_V1] = V1
+    fs[F_T] = t
+    fs[F_WTAU] = wtau
+    fs[F_DPLAST] = dplast
+    fs[F_MINDT2] = min_dt2
+    fs[F_DTFREE] = dt_free
+    ist[I_STATUS] = status
+    ist[I_STEPS] = steps
+    ist[I_KRISE] = krise
+    ist[I_KTIME] = ktime
+    ist[I_HROW] = hrow
+    ist[I_HSTRIDE] = hstride
+    ist[I_NHELD] = n_held_steps
+    for i in range(n):
+        held_f[i] = 1.0 if held[i] else 0.0
+    if status == RUNNING:
+        return status
+    if status == TIMEOUT or status == STEP_LIMIT or status == FAILED:
+        _interp_state(0.0, r1c, r2c, vc, tc, r1c, r2c, vc, tc, final)
+    S0 = sum_squares(final[0, 0], final[1, 0])
+    scal[0] = t
+    scal[1] = p1
+    scal[2] = V1
+    scal[3] = final[1, 0] - H
+    scal[4] = surface_speed(final[1, 0], S0, final[2, 0])
+    scal[5] = steps
+    scal[6] = hrow
+    scal[7] = krise
+    scal[8] = n_held_steps
+    return status
