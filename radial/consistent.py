@@ -33,7 +33,7 @@ from numba import njit
 from .equations import (SQRT6, adiabat, consistent_wave_speed2, convective_factor, field_inertia,
                         inviscid_acceleration, normal_rate, normal_return, point_pressure, ray_force, shear_rate,
                         sum_squares, surface_speed, yield_scale)
-from .kernel import (W_TAULIM, BREAKDOWN, F_DPLAST, F_DTFREE, F_FLOOR, F_MINDT2, F_P1, F_T, F_V1, F_WTAU, FAILED,
+from .kernel import (W_F, W_TAULIM, W_WINV, BREAKDOWN, F_DPLAST, F_DTFREE, F_FLOOR, F_MINDT2, F_P1, F_T, F_V1, F_WTAU, FAILED,
                      FLOOR, FAST, H_DT, I_HROW, I_HSTRIDE, I_KRISE, I_KTIME, I_NHELD, I_PARITY, I_STARTED,
                      I_STATUS, I_STEPS, N_HIST, RUNNING, STEP_LIMIT, STOPPED, TIMEOUT, W_ACC, W_HELD, W_QH,
                      W_R1H, W_R2H, W_VH, _history_row, _interp_state)
@@ -57,72 +57,72 @@ and work arrays for the trial stresses and the yield stress."""
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
 def _cbrt_newton(x, guess):
-    """x^(1/3) by two Newton steps from a close guess (the last step's value)."""
+    """x^(1/3) by one Newton step from a close guess (the last step's value; the error is the
+    square of the step's relative change, and does not accumulate: r^3 itself is exact)."""
     r = guess
-    r -= (r * r * r - x) / (3.0 * r * r)
-    r -= (r * r * r - x) / (3.0 * r * r)
-    return r
+    return r - (r * r * r - x) / (3.0 * r * r)
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
-def _stresses(N, dt, mu, rho, c, k, p1, p2, M, dc, cr, cs, r1c, r1n, r2n, Qh, Qn, Nlag, Glag, want):
+def _stresses(N, dt, mu, rho, c, k, p1, p2, M, cr, cs, r1c, r1n, r2n, Qh, Qn, Nlag, Nn, F, want):
     """(C4)-(C7) over the step at the new geometry: elastic trials of sigma_n and tau from the
-    midpoint flux Qh; the pressure (C6) at each point from the last step's dQ/dt and stresses
-    (its own share - 2 sigma_n / sqrt(6) taken in the return); the returns (C7), the normal mode
-    first; then the forces (C5): the normal resistance N_i of each ray and the fluxes F_{j+1/2} of
-    the half nodes. With `want`, also the step's plastic work, the elastic energy and the
-    fraction of the points at yield. Returns (N, F, plastic work, elastic energy, fraction,
-    min dt^2 of (C8))."""
+    midpoint flux Qh; the pressure (C6) at each point (the points inside it this step's, the
+    ray's totals N and G the last step's, its own share taken in the return); the returns (C7),
+    the normal mode first; the forces (C5) into Nn (the normal resistance of each ray) and F
+    (F[j + 1] = F_{j+1/2}, F[0] = 0: symmetry). With `want`, also the step's plastic work, the
+    elastic energy and the fraction of the points at yield. Returns (plastic work, elastic
+    energy, fraction, min dt^2 of (C8))."""
     nq = cr.rinit3.shape[1]
     n = N + 1
-    Nn = np.zeros(n)
-    F = np.zeros(n + 1)           # F[j + 1] = F_{j+1/2}; F[0] = 0 (symmetry)
-    Fp = np.zeros((n + 1, nq))    # the part r1..r of F (the last step's tau), for (C6)
     diss = 0.0
     eel = 0.0
     nplast = 0
+    a_loc = 2.0 / SQRT6
     # --- the half nodes' points: trial tau, and the last step's partial fluxes -----------------
     for j in range(N):
         dQ = (Qh[j + 1] - Qh[j]) / cr.half_geom[j, 1]
         dm = 0.25 * ((r1c[j] ** 3 + r1n[j] ** 3 + r1c[j + 1] ** 3 + r1n[j + 1] ** 3)
                      - 2.0 * (cr.r1_0_3[j] + cr.r1_0_3[j + 1]))
-        acc = 0.0
         for q in range(nq):
             r3m = 0.5 * (cr.rinit3[j, q] + cr.rinit3[j + 1, q]) + dm
-            w = cr.Wh[j, q] * cs.tau[j, q] / r3m
-            Fp[j + 1, q] = cr.half_geom[j, 0] * (acc + 0.5 * w)
-            acc += w
-            cs.taut[j, q] = cs.tau[j, q] + dt * shear_rate(mu, dQ, r3m)                           # (C4)
-    # --- the nodes' points, from the cavity out: radii, trial sigma_n, pressure (C6) with this
-    # step's sigma_n inside the point (so no lag feeds back into the yield), the normal return
+            cs.taut[j, q] = cs.tau[j, q] + dt * shear_rate(mu, dQ, r3m)                                               # (C4)
+    # --- the nodes' points, from the cavity out -------------------------------------------------
     for i in range(n):
+        r1 = r1n[i]
+        r2 = r2n[i]
         d_old = r1c[i] * r1c[i] * r1c[i] - cr.r1_0_3[i]
-        d_new = r1n[i] * r1n[i] * r1n[i] - cr.r1_0_3[i]
-        S = sum_squares(r1n[i], r2n[i])
-        K = field_inertia(M[i], S, r1n[i], r2n[i])
-        qd = inviscid_acceleration(p1, p2, rho, K, convective_factor(M[i], S, r1n[i], r2n[i]), cr.rho_g_cos[i],
-                                   r2n[i] - r1n[i], Qn[i])
+        d_new = r1 * r1 * r1 - cr.r1_0_3[i]
+        dmid = 0.5 * (d_old + d_new)
+        S = sum_squares(r1, r2)
+        K = field_inertia(M[i], S, r1, r2)
+        inv_K = 1.0 / K
+        Qi = Qn[i]
+        qd = inviscid_acceleration(p1, p2, rho, K, convective_factor(M[i], S, r1, r2), cr.rho_g_cos[i], r2 - r1, Qi)
+        inv_r1 = 1.0 / r1
+        rgc = cr.rho_g_cos[i]
+        nl = Nlag[i]
         acc = 0.0
+        accN = 0.0
         for q in range(nq):
-            r3m = cr.rinit3[i, q] + 0.5 * (d_old + d_new)
             r3n = cr.rinit3[i, q] + d_new
             rr = _cbrt_newton(r3n, cs.rq[i, q])
             cs.rq[i, q] = rr
+            inv_r = 1.0 / rr
+            inv3n = inv_r * inv_r * inv_r
             s0 = cs.sn[i, q]
-            st = s0 + dt * normal_rate(mu, Qh[i], r3m)                                            # (C4)
-            cs.snt[i, q] = st
-            wq = cr.W[i, q] / r3n                      # int dr / r over the point's cell
-            gp = (Fp[i + 1, q] - Fp[i, q]) / dc[i] if i < N else 0.0
-            p = point_pressure(p1, rho, qd, Qn[i], K, r1n[i], rr, cr.rho_g_cos[i], Nlag[i], acc, Glag[i], gp)
+            st = s0 + dt * normal_rate(mu, Qh[i], cr.rinit3[i, q] + dmid)                         # (C4)
+            wq = cr.W[i, q] * inv3n                    # int dr / r over the point's cell
+            p = point_pressure(p1, rho, qd, Qi, inv_K, r1, inv_r1, rr, inv_r, rgc, nl, acc)              # (C6)
             if i < N:
                 if i == 0:
-                    t2 = cs.taut[0, q] * cs.taut[0, q]
+                    t2 = cs.tau[0, q] * cs.tau[0, q]
                 else:
-                    t2 = 0.5 * (cs.taut[i - 1, q] * cs.taut[i - 1, q] + cs.taut[i, q] * cs.taut[i, q])
-                s, y = normal_return(st, math.sqrt(t2), c + k * p, k * (2.0 / SQRT6 + 0.5 * SQRT6 * wq))  # (C7)
+                    t2 = 0.5 * (cs.tau[i - 1, q] * cs.tau[i - 1, q] + cs.tau[i, q] * cs.tau[i, q])
+                s, y = normal_return(st, t2, c + k * p, k * (a_loc + 0.5 * SQRT6 * wq))                # (C7)
                 cs.sn[i, q] = s
                 cs.Yn[i, q] = y
                 acc += wq * s
+                accN += wq * s
                 if want:
                     v = cr.vol_n[i, q]
                     # the plastic work of the step with the kicks' trapezoidal stress (docs/theory.md)
@@ -133,8 +133,14 @@ def _stresses(N, dt, mu, rho, c, k, p1, p2, M, dc, cr, cs, r1c, r1n, r2n, Qh, Qn
             else:
                 y = c + k * p
                 cs.Yn[i, q] = y if y > 0.0 else 0.0
-    # --- the shear return (C7), with the nodes' sigma_n and yield stress ---------------------
+        Nn[i] = SQRT6 * accN                                                                       # (C5)
+    Nn[N] = 0.0
+    # --- the shear return (C7), with the nodes' sigma_n and yield stress; the fluxes (C5) --------
+    mdt2 = 1e300
+    F[0] = 0.0
     for j in range(N):
+        dm = 0.5 * (r1n[j] ** 3 + r1n[j + 1] ** 3 - cr.r1_0_3[j] - cr.r1_0_3[j + 1])
+        acc = 0.0
         for q in range(nq):
             tt = cs.taut[j, q]
             s2 = 0.5 * (cs.sn[j, q] * cs.sn[j, q] + cs.sn[j + 1, q] * cs.sn[j + 1, q])
@@ -146,26 +152,15 @@ def _stresses(N, dt, mu, rho, c, k, p1, p2, M, dc, cr, cs, r1c, r1n, r2n, Qh, Qn
                 diss += v * (cs.tau[j, q] + s) * (tt - s) / (2.0 * mu)
                 eel += v * s * s / (2.0 * mu)
             cs.tau[j, q] = s
-    # --- the forces (C5) at the new geometry, and the CFL limit (C8) ---------------------------
-    for i in range(N):
-        d_new = r1n[i] * r1n[i] * r1n[i] - cr.r1_0_3[i]
-        acc = 0.0
-        for q in range(nq):
-            acc += cr.W[i, q] * cs.sn[i, q] / (cr.rinit3[i, q] + d_new)
-        Nn[i] = SQRT6 * acc
-    mdt2 = 1e300
-    for j in range(N):
-        dm = 0.5 * (r1n[j] ** 3 + r1n[j + 1] ** 3 - cr.r1_0_3[j] - cr.r1_0_3[j + 1])
-        acc = 0.0
-        for q in range(nq):
-            acc += cr.Wh[j, q] * cs.tau[j, q] / (0.5 * (cr.rinit3[j, q] + cr.rinit3[j + 1, q]) + dm)
-        F[j + 1] = cr.half_geom[j, 0] * acc
+            inv3 = 1.0 / (0.5 * (cr.rinit3[j, q] + cr.rinit3[j + 1, q]) + dm)
+            acc += cr.Wh[j, q] * s * inv3
         a1 = 0.5 * (r1n[j] + r1n[j + 1])
         a2 = 0.5 * (r2n[j] + r2n[j + 1])
         w2 = consistent_wave_speed2(mu, rho, sum_squares(a1, a2), a1, a2)                          # (C8)
+        F[j + 1] = cr.half_geom[j, 0] * acc
         m = cr.half_geom[j, 1] * cr.half_geom[j, 1] / w2
         mdt2 = m if m < mdt2 else mdt2
-    return Nn, F, diss, eel, nplast / max(1, N * nq), mdt2
+    return diss, eel, nplast / max(1, N * nq), mdt2
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
@@ -205,6 +200,8 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
     G = work[W_R2H, :n]        # the inter-ray force per steradian, (F_{i+1/2} - F_{i-1/2}) / dc_i
     Fx = work[W_ACC, :n]       # the generalised force (C3) without the convective term
     Nlag = work[W_TAULIM, :n]  # N of (C5) at the end of the last step, for the pressure (C6)
+    Nn = work[W_F, :n]         # N of (C5) of this step
+    Fj = work[W_WINV, :n + 1]  # F_{j+1/2} of (C5) of this step
     held_f = work[W_HELD, :n]
     held = np.zeros(n, np.bool_)
     for i in range(n):
@@ -378,8 +375,8 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
             Qn[i] = Ph[i] / (rho * field_inertia(M[i], S, r1n[i], r2n[i]))
         Qn[N] = 0.0
         if has_tau:
-            Nn, Fj, diss, eel, pfrac, min_dt2 = _stresses(N, dt, mu, rho, c, k, p1n, p2, M, dc, cr, cs, r1c, r1n, r2n,
-                                                          Qh, Qn, Nlag, G, want_hist)
+            diss, eel, pfrac, min_dt2 = _stresses(N, dt, mu, rho, c, k, p1n, p2, M, cr, cs, r1c, r1n, r2n,
+                                                  Qh, Qn, Nlag, Nn, Fj, want_hist)
             dplast += diss
         # --- the new force (C3) and the second kick ------------------------------------------
         wstep = 0.0

@@ -192,45 +192,47 @@ def inviscid_acceleration(p1, p2, rho, K, conv, rho_g_cos, r2_minus_r1, Q):
 
 
 @njit(cache=True, error_model="numpy")
-def point_pressure(p1, rho, Qdot_inviscid, Q, K, r1, r, rho_g_cos, normal_total, normal_partial, shear_total,
-                   shear_partial):
+def point_pressure(p1, rho, Qdot_inviscid, Q, inv_K, r1, inv_r1, r, inv_r, rho_g_cos, normal_total, normal_partial):
     """(C6): the mean pressure p = -tr(sigma) / 3 at radius r of a ray from its radial momentum
-    balance with the ray's dQ/dt of (C3), all but the point's own deviator:
-    p = p_inv(r) + w(r) (N - G) - sqrt(6) I(r) + G(r),  w = (1/r1 - 1/r) / K,
+    balance with the normal deviator and without the inter-ray force, all but the point's own
+    deviator:
+    p = p_inv(r) + w(r) N - sqrt(6) I(r),  w = (1/r1 - 1/r) / K,
     p_inv = p1 - rho dQ*/dt (1/r1 - 1/r) + rho Q^2 (1/r1^4 - 1/r^4) / 2 - rho g cos(theta) (r - r1),
     dQ*/dt of the ray without deviator (inviscid_acceleration), I(r) = int_r1^r sigma_n dr'/r'
-    (N = sqrt(6) I(r2), (C5)) and G(r) the inter-ray force of the part r1..r of the ray (G at r2).
-    At r2 it is p2; at rest it is p2 + rho g depth: the overburden. The point's own share,
-    - 2 sigma_n / sqrt(6) from s_rr and half its cell's part of I, is taken in normal_return."""
-    a = 1.0 / (r1 * r1)
-    b = 1.0 / (r * r)
-    x = 1.0 / r1 - 1.0 / r
+    and N = sqrt(6) I(r2) (C5). At r2 it is p2; at rest it is p2 + rho g depth: the overburden.
+    The point's own share, - 2 sigma_n / sqrt(6) from s_rr and half its cell's part of I, is
+    taken in normal_return. (docs/theory.md says why the inter-ray force is left out.)"""
+    a = inv_r1 * inv_r1
+    b = inv_r * inv_r
+    x = inv_r1 - inv_r
     return (p1 - rho * Qdot_inviscid * x + 0.5 * rho * Q * Q * (a * a - b * b) - rho_g_cos * (r - r1)
-            + (x / K) * (normal_total - shear_total) - SQRT6 * normal_partial + shear_partial)
+            + x * inv_K * normal_total - SQRT6 * normal_partial)
 
 
 @njit(cache=True, error_model="numpy")
 def yield_scale(sigma_n, tau, Y):
     """(C7): one yield condition on the whole deviator, sqrt(J2) = sqrt(sigma_n^2 / 2 + tau^2)
     <= Y = max(c + k p, 0); returns the factor (<= 1) of the radial return."""
-    j = math.sqrt(0.5 * sigma_n * sigma_n + tau * tau)
-    return Y / j if j > Y else 1.0
+    j2 = 0.5 * sigma_n * sigma_n + tau * tau
+    if j2 <= Y * Y:
+        return 1.0
+    return Y / math.sqrt(j2)
 
 
 @njit(cache=True, error_model="numpy")
-def normal_return(s_trial, tau, Y0, a):
+def normal_return(s_trial, tau2, Y0, a):
     """(C7) for the normal mode, with the point's own share of the pressure, p = p_rest -
     a sigma_n / k (a = k (2 / sqrt(6) + sqrt(6) w / 2): s_rr = -2 sigma_n / sqrt(6) and half of the
     point's own cell, of weight w = int dr / r, in I of (C6)): the sigma_n on [0, s_trial] with
-    sqrt(sigma_n^2 / 2 + tau^2) = Y0 - a sigma_n, Y0 = c + k p_rest (0 when there is none); elastic
-    (s_trial) when inside. Returns (sigma_n, the yield stress there)."""
+    sqrt(sigma_n^2 / 2 + tau2) = Y0 - a sigma_n (tau2 = tau^2), Y0 = c + k p_rest (0 when there is
+    none); elastic (s_trial) when inside. Returns (sigma_n, the yield stress there)."""
     y = Y0 - a * s_trial
-    if y > 0.0 and 0.5 * s_trial * s_trial + tau * tau <= y * y:
+    if y > 0.0 and 0.5 * s_trial * s_trial + tau2 <= y * y:
         return s_trial, y
     # s^2 (1/2 - a^2) + 2 a Y0 s + tau^2 - Y0^2 = 0, the root between 0 and s_trial
     A = 0.5 - a * a
     B = 2.0 * a * Y0
-    C = tau * tau - Y0 * Y0
+    C = tau2 - Y0 * Y0
     best = 0.0
     if abs(A) < 1e-12:
         cand1 = -C / B if B != 0.0 else 0.0

@@ -95,16 +95,17 @@ class RaySet:
 
     def consistent_arrays(self, r1_0: float, nq: int):
         """The consistent variant's points (radial.consistent.ConsRays): nq material points a
-        ray, labelled by their initial radius, uniform in log r from r1(0) to r2(0) (midpoints);
-        their weights are the volume per steradian, sum = M / 3 (2.6)."""
+        ray, labelled by their initial radius, at the Gauss-Legendre points in log r from r1(0)
+        to r2(0); their weights are the volume per steradian, sum = M / 3 (2.6)."""
         from .consistent import ConsRays
         n = self.theta.size
         r2_0 = np.cbrt(r1_0 ** 3 + self.M)
         L = np.log(r2_0 / r1_0)
-        eta = (np.arange(nq) + 0.5) / nq
+        x, w = np.polynomial.legendre.leggauss(nq)
+        eta, w = 0.5 * (x + 1.0), 0.5 * w
         rinit = r1_0 * np.exp(np.outer(L, eta))
         rinit3 = rinit ** 3
-        W = rinit3 * (L / nq)[:, None]
+        W = rinit3 * L[:, None] * w[None, :]
         W *= (self.M / 3.0 / W.sum(axis=1))[:, None]
         Wh = np.zeros_like(W)
         Wh[:-1] = 0.5 * (W[:-1] + W[1:])

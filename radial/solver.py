@@ -112,7 +112,8 @@ def _check_options(cells, cfl, motion, max_steps, visc, hyper=0.0):
 def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = False,
           profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(), frame_times=(),
           heap: bool = False, heap_bins: int = 400, cfl: float = 0.75, motion: float = 0.003, visc: float = 0.05,
-          hyper: float = 0.6, grid: str = "wave", max_steps: int = 20_000_000) -> RadialResult:
+          hyper: float = 0.6, grid: str | None = None, max_steps: int = 20_000_000,
+          points: int | None = None) -> RadialResult:
     """Run the radial model on a scene (a Scene, a shipped scene's name or a path).
 
     cells: intervals in theta over [0, theta0]. history: keep the time histories.
@@ -122,11 +123,20 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
     cfl: Courant number of the CFL limit (3.10); motion: largest move of the cavity wall in
     one step as a fraction of H. visc: numerical viscosity of elastic ringing, held to the
     Coulomb limit; hyper: grid-scale viscosity where the medium yields (docs/theory.md,
-    "The scheme").
+    "The scheme"). grid: "wave" or "uniform" (default: "wave" for the paper variant, "uniform"
+    for the consistent one, whose shear waves (C8) run at nearly the same speed on every ray).
+    points: the consistent variant's material points a ray (default consistent.NQ).
     """
     t_start = _time.perf_counter()
     scene = load_scene(scene)
     _check_options(cells, cfl, motion, max_steps, visc, hyper)
+    variant = scene.values["model.variant"]
+    if grid is None:
+        grid = "uniform" if variant == "consistent" else "wave"
+    if points is None:
+        points = consistent.NQ
+    if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or not 1 <= points <= 256:
+        raise SolverOptionError(f"points = {points!r}: it must be an integer from 1 to 256")
     if grid not in GRIDS:
         raise SolverOptionError(f"grid = {grid!r}: it must be one of {', '.join(GRIDS)}")
     values = scene.values
@@ -136,7 +146,7 @@ def solve(scene, cells: int = 200, *, history: bool = False, profiles: bool = Fa
     # section 3: the dome stage
     out = _Outputs.make(rays, values["charge.depth"], history, profiles, profile_rises, profile_times, frame_times)
     status, end = _dome_stage(values, rays, start, out, cfl=cfl, motion=motion, visc=visc, hyper=hyper,
-                              max_steps=max_steps, want_hist=history)
+                              max_steps=max_steps, want_hist=history, points=points)
     res = _result(scene, rays, status, end, out, max_steps)
     # section 5: the ballistic stage
     if status == kernel.BREAKDOWN:
@@ -192,7 +202,7 @@ class _Outputs:
         return cls(arrays, ptimes, ftimes)
 
 
-def _dome_stage(values, rays, start, out, *, cfl, motion, visc, hyper, max_steps, want_hist):
+def _dome_stage(values, rays, start, out, *, cfl, motion, visc, hyper, max_steps, want_hist, points=0):
     """(3.6)-(3.10) from the start to breakdown, stop, max_time or max_steps: the kernel in
     chunks of CHUNK_WORK / n steps (a few tens of ms), so that Ctrl-C and SIGTERM reach a
     long solve; the answer is the same to the bit. Returns the status and kernel.End."""
@@ -214,10 +224,9 @@ def _dome_stage(values, rays, start, out, *, cfl, motion, visc, hyper, max_steps
     status = kernel.RUNNING
     if values["model.variant"] == "consistent":
         # docs/theory.md, "The energy-consistent variant": the points cost NQ x a node-step
-        cr = rays.consistent_arrays(values["charge.cavity_radius"], consistent.NQ)
-        cs = consistent.ConsState(P=np.zeros(n), **{f: np.zeros((n, consistent.NQ))
-                                                    for f in consistent.ConsState._fields[1:]})
-        budget = max(16, CHUNK_WORK // (n * consistent.NQ))
+        cr = rays.consistent_arrays(values["charge.cavity_radius"], points)
+        cs = consistent.ConsState(P=np.zeros(n), **{f: np.zeros((n, points)) for f in consistent.ConsState._fields[1:]})
+        budget = max(16, CHUNK_WORK // (n * points))
         while status == kernel.RUNNING:
             status = consistent.run_dome_consistent(arrays, cr, par, out.arrays, state, cs, budget)
     else:
