@@ -7,6 +7,7 @@ production resolution (200 cells), by a grid search refined with Nelder-Mead. It
 how R+/H depends on theta0 and on mu around the optimum (docs/calibration.md).
 
     python scripts/calibrate_sand.py            # about a minute on one core
+    python scripts/calibrate_sand.py --variant consistent --theta-range 80 89.9   # issue 15
 """
 from __future__ import annotations
 
@@ -42,10 +43,12 @@ def main():
     ap.add_argument("--cells", type=int, default=200)
     ap.add_argument("--theta-range", type=float, nargs=2, default=(80.0, 89.5))
     ap.add_argument("--logmu-range", type=float, nargs=2, default=(4.5, 6.0))
+    ap.add_argument("--variant", choices=("paper", "consistent"), default="paper")
+    ap.add_argument("--theta-step", type=float, default=0.5)
     args = ap.parse_args()
-    scenes = {n: radial.load_scene(n) for n in TARGET}
+    scenes = {n: radial.load_scene(n).replace(**{"model.variant": args.variant}) for n in TARGET}
     best = (math.inf, None)
-    for th in np.arange(args.theta_range[0], args.theta_range[1] + 1e-9, 0.5):
+    for th in np.arange(args.theta_range[0], args.theta_range[1] + 1e-9, args.theta_step):
         for lm in np.arange(args.logmu_range[0], args.logmu_range[1] + 1e-9, 0.05):
             f = misfit(scenes, (lm, th), args.cells)
             if f < best[0]:
@@ -68,13 +71,13 @@ def main():
     print(f"\nR+/H against theta0 at mu = {mu_s:.3g} Pa ({args.cells} cells):")
     print("| theta0 [deg] | " + " | ".join(TARGET) + " |")
     print("|---|---|---|")
-    for t in (60, 70, 75, 80, 85, 87, 88, 89, 89.5):
+    for t in (60, 70, 75, 80, 85, 87, 88, 89, 89.5, 89.9):
         rr = ratios(scenes, mu_s, t, args.cells)
         print(f"| {t:g} | " + " | ".join(f"{rr[n]:.3f}" for n in TARGET) + " |")
     print(f"\nR+/H against mu at theta0 = {th_s:g} deg:")
     print("| mu [Pa] | " + " | ".join(TARGET) + " |")
     print("|---|---|---|")
-    for m in (1e4, 3e4, 1e5, 2.5e5, 1e6, 3e6, 1e7):
+    for m in (1e4, 3e4, 1e5, 2.5e5, 1e6, 3e6, 1e7, 1e8):
         rr = ratios(scenes, m, th_s, args.cells)
         print(f"| {m:.3g} | " + " | ".join(f"{rr[n]:.3f}" for n in TARGET) + " |")
 
