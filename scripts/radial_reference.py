@@ -3,6 +3,7 @@ velocity, steps, and the histories sampled at 33 rows) as tests/data/radial_refe
 the pin that tests/test_radial_reference.py holds every later change of the code to.
 
     python scripts/radial_reference.py [--out tests/data/radial_reference.json] [--full FILE.npz]
+    python scripts/radial_reference.py --variant consistent --cells 200 --out tests/data/radial_consistent_reference.json
 
 --full also writes every history column in full (for a bit-for-bit check of a restructuring
 against the commit before it; too large to ship)."""
@@ -20,11 +21,12 @@ CELLS = (200, 800)
 SAMPLES = 33
 
 
-def answers():
+def answers(variant="paper", cells=CELLS):
     out, full = {}, {}
     for name in scene_names():
-        for n in CELLS:
-            r = radial.solve(name, n, history=True)
+        scene = radial.load_scene(name).replace(**{"model.variant": variant})
+        for n in cells:
+            r = radial.solve(scene, n, history=True)
             h = r.history
             rows = np.unique(np.linspace(0, len(h["time"]) - 1, SAMPLES).round().astype(int))
             key = f"{name}@{n}"
@@ -42,10 +44,13 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default="tests/data/radial_reference.json")
     ap.add_argument("--full", default=None)
+    ap.add_argument("--variant", default="paper", choices=("paper", "consistent"))
+    ap.add_argument("--cells", type=int, nargs="+", default=list(CELLS))
     a = ap.parse_args()
-    out, full = answers()
+    out, full = answers(a.variant, a.cells)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    Path(a.out).write_text(json.dumps({"commit": commit, "cells": CELLS, "scenes": out}, indent=1) + "\n")
+    Path(a.out).write_text(json.dumps({"commit": commit, "cells": a.cells, "variant": a.variant, "scenes": out},
+                                      indent=1) + "\n")
     if a.full:
         np.savez(a.full, **full)
     print(f"wrote {a.out} ({len(out)} runs) from {commit}")

@@ -14,13 +14,17 @@ import radial
 
 REF = json.loads((Path(__file__).parent / "data" / "radial_reference.json").read_text())
 RUNS = sorted(REF["scenes"])
+# the consistent variant's answers (200 cells), saved with --variant consistent
+CONS = json.loads((Path(__file__).parent / "data" / "radial_consistent_reference.json").read_text())
 
 
-@pytest.mark.parametrize("key", RUNS)
+@pytest.mark.parametrize("key", [("paper", k) for k in RUNS] + [("consistent", k) for k in sorted(CONS["scenes"])],
+                         ids=lambda v: f"{v[0]}:{v[1]}")
 def test_radial_answers_unchanged(key):
+    variant, key = key
     name, cells = key.split("@")
-    want = REF["scenes"][key]
-    r = radial.solve(name, int(cells), history=True)
+    want = (REF if variant == "paper" else CONS)["scenes"][key]
+    r = radial.solve(radial.load_scene(name).replace(**{"model.variant": variant}), int(cells), history=True)
     assert r.outcome == want["outcome"] and r.steps == want["steps"]
     for k in ("crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity"):
         # the same machine gives the same bits; 1e-12 leaves room for another CPU's rounding only
@@ -35,14 +39,16 @@ def test_radial_answers_unchanged(key):
     assert math.isfinite(r.crater_radius)
 
 
-def test_a_solve_in_many_kernel_calls_is_the_same_to_the_bit(monkeypatch):
+@pytest.mark.parametrize("variant", ["paper", "consistent"])
+def test_a_solve_in_many_kernel_calls_is_the_same_to_the_bit(monkeypatch, variant):
     """The kernel returns to Python every CHUNK_WORK / cells steps (so that Ctrl-C reaches a
-    long solve); cutting a solve into 64-step calls must not change a bit of it."""
+    long solve); cutting a solve into 64-step (consistent: 16-step) calls must not change a bit of it."""
     import radial.solver as S
-    one = radial.solve("schooner", 200, history=True, profiles=True, frame_times=[0.1, 0.5], heap=True)
+    sc = radial.load_scene("schooner").replace(**{"model.variant": variant})
+    one = radial.solve(sc, 200, history=True, profiles=True, frame_times=[0.1, 0.5], heap=True)
     assert one.steps > 10 * 64
     monkeypatch.setattr(S, "CHUNK_WORK", 1)                    # 64 steps a call
-    many = radial.solve("schooner", 200, history=True, profiles=True, frame_times=[0.1, 0.5], heap=True)
+    many = radial.solve(sc, 200, history=True, profiles=True, frame_times=[0.1, 0.5], heap=True)
     assert many.steps == one.steps and many.crater_radius == one.crater_radius
     assert many.breakdown_time == one.breakdown_time
     for k in one.history:
