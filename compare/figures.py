@@ -11,6 +11,8 @@ from .match import empirical_ejecta
 __all__ = ["profiles", "histories", "pressure", "craters", "heap", "fem_field", "save"]
 
 RAD, FEM, OBS = "#1f77b4", "#d62728", "#2ca02c"
+RADC = "#ff7f0e"                                   # the radial model's consistent variant
+COLOURS = {"radial": RAD, "radial_consistent": RADC, "fem2d": FEM}
 
 
 def pyplot():
@@ -42,21 +44,27 @@ def _umask():
     return m
 
 
-def profiles(pairs, H, path, title):
-    """Dome profiles of both models at the matched apex rises over the initial ground."""
+def profiles(series, H, path, title, labels=None):
+    """Dome profiles of each model at the apex rises H/6, H/3, H/2 over the initial ground.
+    series: [(name, colour, profiles)]; labels: the rises to draw (default every H/... one)."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.2))
     styles = ["-", "--", ":"]
+    rises = sorted({p.label for _, _, ps in series for p in ps if p.label.startswith("H/")
+                    and (labels is None or p.label in labels)}, key=lambda lab: -int(lab[2:]))
     xmax = 0.0
-    for k, p in enumerate([q for q in pairs if q["label"].startswith("H/")]):
+    for k, lab in enumerate(rises):
         ls = styles[k % 3]
-        for key, col, name in (("radial", RAD, "radial"), ("fem2d", FEM, "fem2d")):
-            pr = p[key]
-            o = np.argsort(pr.x)
-            ax.plot(np.asarray(pr.x)[o] / H, np.asarray(pr.z)[o] / H, ls, color=col,
-                    label=f"{name}, rise {p['label']} (t = {pr.time * 1e3:.3g} ms)" if pr.time < 0.1 else
-                    f"{name}, rise {p['label']} (t = {pr.time:.3g} s)")
-        xmax = max(xmax, p["extent"])
+        for name, col, ps in series:
+            for pr in (q for q in ps if q.label == lab):
+                o = np.argsort(pr.x)
+                x, z = np.asarray(pr.x, float)[o], np.asarray(pr.z, float)[o]
+                ax.plot(x / H, z / H, ls, color=col,
+                        label=f"{name}, rise {lab} (t = {pr.time * 1e3:.3g} ms)" if pr.time < 0.1 else
+                        f"{name}, rise {lab} (t = {pr.time:.3g} s)")
+                up = np.flatnonzero(z > 0.01 * max(float(np.max(z)), 1e-300))
+                if up.size:
+                    xmax = max(xmax, float(x[up.max()]))
     ax.axhline(0.0, color="k", lw=0.8)
     ax.text(0.02, 0.01, "initial ground", transform=ax.get_yaxis_transform(), fontsize=8)
     ax.set_xlim(0, max(1.2 * xmax / H, 1.0))
@@ -68,11 +76,11 @@ def profiles(pairs, H, path, title):
     return save(fig, path)
 
 
-def histories(rad, fem, H, path, title):
-    """Apex rise and apex velocity against time, both models."""
+def histories(curves, H, path, title):
+    """Apex rise and apex velocity against time: curves [(result or None, colour, name)]."""
     plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
-    for r, col, name in ((rad, RAD, "radial"), (fem, FEM, "fem2d")):
+    for r, col, name in curves:
         if r is None or r.history is None:
             continue
         h = r.history
@@ -106,10 +114,11 @@ def _log_axes(fig, ax, xlabel, ylabel, title, path, plain=False):
     return save(fig, path)
 
 
-def pressure(rad, fem, path, title):
+def pressure(curves, path, title):
+    """Cavity pressure against time: curves [(result or None, colour, name)]."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.8))
-    for r, col, name in ((rad, RAD, "radial"), (fem, FEM, "fem2d")):
+    for r, col, name in curves:
         if r is None or r.history is None:
             continue
         ax.plot(r.history["time"], np.asarray(r.history["cavity_pressure"]) / 1e3, color=col, label=name)
@@ -133,12 +142,13 @@ def craters(entries, path, title):
     return save(fig, path)
 
 
-def heap(rad, fem, R_ref, D_ref, path, title):
-    """Heap thickness against distance, both models, with the empirical ejecta law."""
+def heap(curves, R_ref, D_ref, path, title):
+    """Heap thickness against distance, each model (curves [(result or None, colour, name)]),
+    with the empirical ejecta law."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.8))
     top = 0.0
-    for r, col, name in ((rad, RAD, "radial"), (fem, FEM, "fem2d")):
+    for r, col, name in curves:
         if r is None or r.heap_x is None:
             continue
         ax.plot(r.heap_x, r.heap_h, color=col, label=name)

@@ -1,7 +1,7 @@
 """report.md: the tables of metrics.json and the figures, for one scene."""
 from __future__ import annotations
 
-__all__ = ["render", "fmt"]
+__all__ = ["render", "fmt", "pct", "RESULT_COLUMNS", "COMPARISON_ROWS", "RESULT_ROWS", "consistent_rows"]
 
 
 def fmt(x, digits=4):
@@ -45,6 +45,39 @@ RESULT_ROWS = (("outcome", "outcome", None), ("R+ (intermediate crater radius) [
                ("wall time [s]", "wall_time", None))
 
 
+# the columns of the results table: the models' blocks in metrics.json, then the observations
+RESULT_COLUMNS = ("radial (paper)", "radial (consistent)", "fem2d", "observed")
+RESULT_HEADER = "| | " + " | ".join(RESULT_COLUMNS) + " |"
+
+
+def consistent_rows():
+    """COMPARISON_ROWS for metrics["comparison_consistent"]: the same quantities with the
+    consistent variant in place of the paper's (radial_* keys as radial_consistent_*); the rows
+    of no radial model (fem2d against the observed crater, Glasstone) stay in the first table."""
+    out = []
+    for label, key, kind in COMPARISON_ROWS:
+        if key.startswith("fem2d_") or key.startswith("empirical") or key == "glasstone_radius":
+            continue
+        out.append((label.replace("radial", "radial (consistent)"),
+                    key.replace("radial_", "radial_consistent_", 1) if key.startswith("radial_") else key, kind))
+    return tuple(out)
+
+
+def _comparison(L, c, rows, title, other):
+    L += ["", title, "", "| quantity | value |", "|---|---|"]
+    for label, key, kind in rows:
+        if key in c:
+            L.append(f"| {label} | {pct(c[key]) if kind == 'pct' else fmt(c[key])} |")
+    prof = c.get("profiles", {})
+    if prof:
+        L += ["", "Dome profiles at equal apex rise and at equal times (difference of the surface "
+                  "height over the dome, divided by H):", "",
+              f"| matched at | max / H | RMS / H | t {other} [s] | t fem2d [s] |", "|---|---|---|---|---|"]
+        for lab, d in prof.items():
+            L.append(f"| {lab} | {fmt(d['max_over_H'])} | {fmt(d['rms_over_H'])} | {fmt(d['time_radial'])} | "
+                     f"{fmt(d['time_fem2d'])} |")
+
+
 def render(metrics, figures, notes):
     """metrics: the metrics.json dict; figures: {key: (file, caption)}; notes: lines."""
     m = metrics
@@ -55,29 +88,22 @@ def render(metrics, figures, notes):
          f"Depth of burial H = {fmt(H)} m; cavity radius r1 = {fmt(sc['charge']['cavity_radius'])} m. "
          f"Code version {m['code_version']['ejecta']} (numpy {m['code_version']['numpy']}, "
          f"numba {m['code_version']['numba']}); the resolved scene is `scene.toml` beside this file.", ""]
-    L += ["## Results", "", "| | radial | fem2d | observed |", "|---|---|---|---|"]
-    r, f = m.get("radial", {}), m.get("fem2d", {})
+    L += ["## Results", "", RESULT_HEADER, "|---|---|---|---|---|"]
+    r, rc, f = m.get("radial", {}), m.get("radial_consistent", {}), m.get("fem2d", {})
     obs = m.get("observed", {})
     for label, key, okey in RESULT_ROWS:
-        L.append(f"| {label} | {fmt(r.get(key))} | {fmt(f.get(key))} | {fmt(obs.get(okey)) if okey else '-'} |")
-    L.append(f"| resolution | {r.get('cells', '-')} cells | {f.get('resolution', '-')} ({f.get('dofs', '-')} DOFs) | |")
+        L.append(f"| {label} | {fmt(r.get(key))} | {fmt(rc.get(key))} | {fmt(f.get(key))} | "
+                 f"{fmt(obs.get(okey)) if okey else '-'} |")
+    L.append(f"| resolution | {r.get('cells', '-')} cells | {rc.get('cells', '-')} cells | "
+             f"{f.get('resolution', '-')} ({f.get('dofs', '-')} DOFs) | |")
     if f:
         L += ["", f"fem2d run: {f.get('steps')} steps, {f.get('remeshes')} remeshes, volume drift "
                   f"{fmt(f.get('volume_drift'), 2)}, energy budget closed to {fmt(f.get('energy_error'), 2)}."]
-    c = m.get("comparison", {})
-    if c:
-        L += ["", "## Comparison", "", "| quantity | value |", "|---|---|"]
-        for label, key, kind in COMPARISON_ROWS:
-            if key in c:
-                L.append(f"| {label} | {pct(c[key]) if kind == 'pct' else fmt(c[key])} |")
-        prof = c.get("profiles", {})
-        if prof:
-            L += ["", "Dome profiles at equal apex rise and at equal times (difference of the surface "
-                      "height over the dome, divided by H):", "",
-                  "| matched at | max / H | RMS / H | t radial [s] | t fem2d [s] |", "|---|---|---|---|---|"]
-            for lab, d in prof.items():
-                L.append(f"| {lab} | {fmt(d['max_over_H'])} | {fmt(d['rms_over_H'])} | {fmt(d['time_radial'])} | "
-                         f"{fmt(d['time_fem2d'])} |")
+    if m.get("comparison"):
+        _comparison(L, m["comparison"], COMPARISON_ROWS, "## Comparison", "radial")
+    if m.get("comparison_consistent"):
+        _comparison(L, m["comparison_consistent"], consistent_rows(),
+                    "## Comparison: the consistent variant", "radial (consistent)")
     if figures:
         L += ["", "## Figures", ""]
         for key, (name, caption) in figures.items():

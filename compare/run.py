@@ -26,7 +26,7 @@ import radial
 from radial.ballistics import final_ground
 
 from .errors import UsageError
-from .names import DEFAULT_RESOLUTION, MODELS
+from .names import DEFAULT_RESOLUTION, MODEL_LABELS, MODELS, RADIAL_VARIANTS, radial_scene
 from .timing import median_wall
 from .outputs import atomic_write_text, write_json
 
@@ -54,8 +54,9 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution=DEFAULT_RESOLUT
               force=False, timing=1) -> dict:
     """Run the models on a scene, print the summaries, write the outputs; returns metrics.
 
-    only: "radial" or "fem2d" (default both); resolution: fem2d's preset; timing: plain radial
-    solves timed for its wall time (the median; 1 by default, after an untimed first solve).
+    only: "radial" (the paper variant), "radial_consistent" or "fem2d" (default all three: both
+    radial variants and fem2d); resolution: fem2d's preset; timing: plain radial solves timed
+    for each variant's wall time (the median; 1 by default, after an untimed first solve).
     The output folder follows the policy of compare.outputs: it must be new, empty or an
     earlier `compare run` output (force: or another compare command's)."""
     from .outputs import Staged, os_errors, signals_held
@@ -96,7 +97,8 @@ class Run:
     results: dict
     notes: list
     interrupted: str | None = None
-    pairs: list = dataclasses.field(default_factory=list)     # matched profiles (compare.match)
+    pairs: list = dataclasses.field(default_factory=list)     # matched profiles (compare.match): radial, fem2d
+    pairs_consistent: list = dataclasses.field(default_factory=list)   # radial_consistent, fem2d
 
     @property
     def fem_done(self):
@@ -105,26 +107,17 @@ class Run:
 
 
 def compute(scene, only, cells, resolution, echo=print, timing=1) -> Run:
-    """Solve the models. The radial model first: its breakdown time sets the output times
-    (profiles at 1/4, 1/2, 3/4 of it; frames over [0, tb] and, for fem2d, [0, 1.5 tb])."""
-    values = scene.values
-    probe = radial.solve(scene, cells=cells)             # also loads the compiled kernel
+    """Solve the models. The radial models first (the paper variant, then the consistent one):
+    the breakdown time of the paper variant (of the consistent one with --only
+    radial_consistent) sets the output times (profiles at 1/4, 1/2, 3/4 of it; frames over
+    [0, tb] and, for fem2d, [0, 1.5 tb])."""
+    radials = [m for m in RADIAL_VARIANTS if only in (None, m)]
+    probe = radial.solve(radial_scene(scene, radials[0] if radials else "radial"), cells=cells)   # loads the kernel
     tb = probe.breakdown_time
     profile_times = [round(f * tb, 12) for f in (0.25, 0.5, 0.75)]
     run = Run(results={}, notes=[])
-    if only in (None, "radial"):
-        wall = median_wall(lambda: radial.solve(scene, cells=cells), timing)
-        r = radial.solve(scene, cells=cells, history=True, profiles=True, profile_times=profile_times,
-                         frame_times=list(np.linspace(0.0, tb, N_FRAMES)), heap=True)
-        r.wall_time = wall                    # the speed of the plain solve, outputs aside
-        echo(r.summary())
-        if not r.frames or r.frames[-1][0] < r.breakdown_time * (1 - 1e-9):
-            st = r.state                                 # the medium at the end of the dome stage
-            r.frames.append((r.breakdown_time, {k: st[k].copy() for k in ("r1", "r2", "v0", "tau0")}))
-        for t, st in r.frames:
-            st["p1"] = float(np.interp(t, r.history["time"], r.history["cavity_pressure"]))
-            st["p2"] = values["ambient.pressure"]
-        run.results["radial"] = r
+    for model in radials:
+        run.results[model] = _radial_run(radial_scene(scene, model), model, cells, tb, profile_times, timing, echo)
     if only in (None, "fem2d"):
         import fem2d
         try:
@@ -137,47 +130,84 @@ def compute(scene, only, cells, resolution, echo=print, timing=1) -> Run:
         echo(f.summary())
         run.results["fem2d"] = f
         run.notes += [f"fem2d: {n}" for n in f.notes]
-    if "radial" in run.results:
-        run.notes += [f"radial: {n}" for n in run.results["radial"].notes]
+    for model in radials:
+        run.notes += [f"{model}: {n}" for n in run.results[model].notes]
+    if scene["model.variant"] != "paper" and "radial" in run.results:
+        run.notes.append(f"the scene sets model.variant = {scene['model.variant']!r}: the column 'radial' is the "
+                         "paper variant all the same, 'radial_consistent' the consistent one")
     if run.interrupted:
         run.notes.insert(0, f"INCOMPLETE: interrupted ({run.interrupted}); no fem2d crater, heap or comparison")
     return run
 
 
+def _radial_run(scene, model, cells, tb, profile_times, timing, echo):
+    """One radial variant with its outputs: the wall time of `timing` plain solves, then a solve
+    that keeps the histories, profiles, frames (over [0, tb], and the state at its own
+    breakdown) and the heap."""
+    values = scene.values
+    wall = median_wall(lambda: radial.solve(scene, cells=cells), timing)
+    r = radial.solve(scene, cells=cells, history=True, profiles=True, profile_times=profile_times,
+                     frame_times=list(np.linspace(0.0, tb, N_FRAMES)), heap=True)
+    r.wall_time = wall                    # the speed of the plain solve, outputs aside
+    text = r.summary()
+    echo(text.replace("radial model,", f"{MODEL_LABELS[model]} model,", 1) if model != "radial" else text)
+    if not r.frames or r.frames[-1][0] < r.breakdown_time * (1 - 1e-9):
+        st = r.state                                 # the medium at the end of the dome stage
+        r.frames.append((r.breakdown_time, {k: st[k].copy() for k in ("r1", "r2", "v0", "tau0")}))
+    for t, st in r.frames:
+        st["p1"] = float(np.interp(t, r.history["time"], r.history["cavity_pressure"]))
+        st["p2"] = values["ambient.pressure"]
+    return r
+
+
 def make_metrics(scene, run: Run) -> dict:
     """metrics.json: each model's block, the observations, the comparison (between the models,
-    with the observed crater, Glasstone's curve and the empirical heap), provenance."""
+    with the observed crater, Glasstone's curve and the empirical heap), provenance.
+
+    "comparison" is the paper variant's (radial) against fem2d, with what belongs to no pair
+    (Glasstone, the empirical heap, fem2d against the observed crater); "comparison_consistent"
+    holds the same numbers for the consistent variant (radial_consistent against fem2d and the
+    observed crater)."""
     from .match import compare_results, empirical_ejecta, glasstone_radius, heap_at
     values = scene.values
     H = values["charge.depth"]
     metrics = {"scene": scene.name}
     for name, res in run.results.items():
         metrics[name] = res.metrics()
+        if name in RADIAL_VARIANTS:
+            metrics[name]["variant"] = RADIAL_VARIANTS[name]
     obs = values["observed.crater_radius"]
     if obs is not None:
         metrics["observed"] = {k.split(".", 1)[1]: values[k] for k in values
                                if k.startswith("observed.") and values[k] is not None}
-    comp = {}
+    comp, cons = {}, {}
     done = {name: res for name, res in run.results.items() if not (name == "fem2d" and run.interrupted)}
-    for name in ("radial", "fem2d"):
+    block = {"radial": comp, "fem2d": comp, "radial_consistent": cons}
+    for name in MODELS:
         if name in done and obs:
-            comp[f"{name}_vs_observed_rel_diff"] = metrics[name]["crater_radius_final"] / obs - 1.0
+            block[name][f"{name}_vs_observed_rel_diff"] = metrics[name]["crater_radius_final"] / obs - 1.0
     curve = values.get("medium.glasstone_curve")
     gl = glasstone_radius(curve, values["charge.energy"], H) if curve else None
     if gl is not None:
         comp["glasstone_radius"] = gl
+    run.pairs, run.pairs_consistent = [], []
     if "radial" in done and "fem2d" in done:
         c, run.pairs = compare_results(done["radial"], done["fem2d"], scene)
         comp.update(c)
+    if "radial_consistent" in done and "fem2d" in done:
+        c, run.pairs_consistent = compare_results(done["radial_consistent"], done["fem2d"], scene)
+        cons.update(c)
     # the heap at twice the crater radius against the empirical ejecta law (where the scene
     # has an observed crater radius and depth)
     D_obs = values["observed.crater_depth"]
     if obs and D_obs:
         comp["empirical_heap_at_2R"] = float(empirical_ejecta(2 * obs, obs, D_obs))
         for name, res in done.items():
-            comp[f"{name}_heap_at_2R"] = heap_at(res, 2 * obs, 0.2 * obs)
+            block[name][f"{name}_heap_at_2R"] = heap_at(res, 2 * obs, 0.2 * obs)
     if comp:
         metrics["comparison"] = comp
+    if cons:
+        metrics["comparison_consistent"] = cons
     metrics["complete"] = run.interrupted is None
     if run.interrupted:
         metrics["interrupted"] = run.interrupted
@@ -208,22 +238,28 @@ def write_outputs(folder: Path, scene, run: Run, metrics, revolve=0, echo=print)
 
 
 def _figures(folder, scene, run, metrics) -> dict:
-    """The report's figures: {key: (file name, caption)}."""
+    """The report's figures: {key: (file name, caption)}. A curve for each model that ran:
+    radial (paper), radial (consistent), fem2d."""
     from . import figures as figs
     values = scene.values
     H = values["charge.depth"]
-    rr, ff, ff_done = run.results.get("radial"), run.results.get("fem2d"), run.fem_done
+    ff, ff_done = run.results.get("fem2d"), run.fem_done
     obs = values["observed.crater_radius"]
     title = f"{scene.name}: {scene.title}"
+    ran = [m for m in MODELS if m in run.results]
+    curves = [(run.results[m], figs.COLOURS[m], MODEL_LABELS[m]) for m in ran]
+    done = [(ff_done if m == "fem2d" else run.results[m], figs.COLOURS[m], MODEL_LABELS[m]) for m in ran]
     fig = {}
-    if run.pairs:
-        fig["profiles"] = (figs.profiles(run.pairs, H, folder / "profiles.png", title).name,
-                           "Dome profiles of both models at apex rises H/6, H/3, H/2 over the initial ground")
-    fig["histories"] = (figs.histories(rr, ff, H, folder / "histories.png", title).name,
+    if run.pairs or run.pairs_consistent:
+        matched = {p["label"] for p in run.pairs + run.pairs_consistent}
+        series = [(MODEL_LABELS[m], figs.COLOURS[m], run.results[m].profiles) for m in ran]
+        fig["profiles"] = (figs.profiles(series, H, folder / "profiles.png", title, labels=matched).name,
+                           "Dome profiles of the models at apex rises H/6, H/3, H/2 over the initial ground")
+    fig["histories"] = (figs.histories(curves, H, folder / "histories.png", title).name,
                         "Apex rise and apex velocity against time")
-    fig["pressure"] = (figs.pressure(rr, ff, folder / "pressure.png", title).name, "Cavity pressure against time")
+    fig["pressure"] = (figs.pressure(curves, folder / "pressure.png", title).name, "Cavity pressure against time")
     bars = []
-    for res, col, name in ((rr, figs.RAD, "radial"), (ff_done, figs.FEM, "fem2d")):
+    for res, col, name in done:
         if res is not None:
             bars += [(f"{name} R+", res.crater_radius, col), (f"{name} final", res.crater_radius_final, col)]
     if obs:
@@ -232,7 +268,8 @@ def _figures(folder, scene, run, metrics) -> dict:
     if gl is not None:
         bars.append((f"Glasstone ({values['medium.glasstone_curve']})", gl, "#7f7f7f"))
     fig["craters"] = (figs.craters(bars, folder / "craters.png", title).name, "Crater radii")
-    fig["heap"] = (figs.heap(rr, ff_done, obs or (rr or ff).crater_radius_final, values["observed.crater_depth"],
+    first = next(r for r, _, _ in curves)
+    fig["heap"] = (figs.heap(done, obs or first.crater_radius_final, values["observed.crater_depth"],
                              folder / "heap.png", title).name,
                    "Ejecta heap thickness against distance, with the empirical law 0.9 D (R/r)^3.86 beyond 1.8 R "
                    "(observed R and D where the scene has them)")
@@ -244,15 +281,18 @@ def _figures(folder, scene, run, metrics) -> dict:
 
 
 def _vtk(folder, scene, run, revolve):
-    """The radial frames (revolved into 3D if asked), fem2d's frames (an interrupted run: up
-    to the last finished step) and the final ground of each finished model."""
+    """The frames of each radial variant (radial.pvd, radial_consistent.pvd; revolved into 3D
+    if asked), fem2d's frames (an interrupted run: up to the last finished step) and the final
+    ground of each finished model (<model>_crater.vtu)."""
     from .vtk import write_fem_result, write_profile, write_radial_series
     H = scene["charge.depth"]
-    rr, ff = run.results.get("radial"), run.results.get("fem2d")
-    if rr is not None:
-        write_radial_series(rr.theta, rr.frames, H, folder, "radial", revolve=revolve)
-        x, z = final_ground(rr, H)
-        write_profile(folder / "radial_crater.vtu", x, z, {"height": z})
+    ff = run.results.get("fem2d")
+    for model in RADIAL_VARIANTS:
+        rr = run.results.get(model)
+        if rr is not None:
+            write_radial_series(rr.theta, rr.frames, H, folder, model, revolve=revolve)
+            x, z = final_ground(rr, H)
+            write_profile(folder / f"{model}_crater.vtu", x, z, {"height": z})
     if ff is not None:
         write_fem_result(ff, folder, "fem2d")
         if run.fem_done is not None:

@@ -4,8 +4,8 @@ A sweep spec is a small TOML file (docs/studies.md has the format; the minimal o
 contract's):
 
     base = "sand-404"              # a scene name or path (relative to the spec's folder)
-    models = ["radial"]            # and/or "fem2d"
-    cells = 200                    # radial resolution
+    models = ["radial"]            # and/or "radial_consistent", "fem2d"
+    cells = 200                    # radial resolution (both variants)
     resolution = "coarse"          # fem2d preset
     [vary]                         # dotted scene keys: [low, high] for a range, or a list
     "medium.friction" = [0.3, 0.9]
@@ -45,7 +45,7 @@ from radial.problem import RADIAL_OUTCOMES
 from radial.scene import SCHEMA, SceneError, load_scene
 
 from .errors import EnvironmentFailure
-from .names import MODELS, RESOLUTIONS
+from .names import MODELS, RADIAL_VARIANTS, RESOLUTIONS, radial_scene
 
 
 __all__ = ["SweepSpec", "load_spec", "run_sweep", "OUTPUTS", "SpecError"]
@@ -301,9 +301,9 @@ def run_chunk(base_dict, path, models, cells, resolution, keys, items):
         s = base.replace(**var)
         row = {"variant": i, **{k: base[k] for k in keys}, **var}
         t0 = _time.perf_counter()
-        if "radial" in models:
-            r = radial.solve(s, cells)
-            row.update(_outputs("radial", r, OUTPUTS))
+        for m in RADIAL_VARIANTS:                 # radial: the paper variant; radial_consistent
+            if m in models:
+                row.update(_outputs(m, radial.solve(radial_scene(s, m), cells), OUTPUTS))
         if "fem2d" in models:
             import fem2d
             try:

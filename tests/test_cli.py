@@ -228,3 +228,103 @@ def test_unreadable_scene_through_the_cli(tmp_path):
     code, out, err = run_cli("run", str(tmp_path / "missing.toml"), "--only", "radial")
     assert code == 2 and "missing.toml" in err and "Shipped scenes" in err and "Traceback" not in err
     assert sorted(q.name for q in tmp_path.iterdir()) == ["bin.toml"]
+
+
+# -- the two radial variants ---------------------------------------------------------------
+
+def _variants_seen(monkeypatch):
+    """Spy on radial.solve: the model.variant of every scene it is given."""
+    import radial
+    seen, real = [], radial.solve
+
+    def spy(scene, *a, **k):
+        seen.append(radial.load_scene(scene)["model.variant"])
+        return real(scene, *a, **k)
+    monkeypatch.setattr(radial, "solve", spy)
+    return seen
+
+
+def test_only_radial_consistent_runs_only_it(tmp_path, monkeypatch, capsys):
+    seen = _variants_seen(monkeypatch)
+    out = tmp_path / "o"
+    assert main(["run", "sand-404", "--only", "radial_consistent", "--cells", "60", "--out", str(out)]) == 0
+    assert seen and set(seen) == {"consistent"}
+    m = json.loads((out / "metrics.json").read_text())
+    assert "radial_consistent" in m and "radial" not in m and "fem2d" not in m
+    assert m["radial_consistent"]["variant"] == "consistent" and m["radial_consistent"]["cells"] == 60
+    for key in ("outcome", "crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity", "wall_time"):
+        assert key in m["radial_consistent"]
+    assert (out / "radial_consistent.pvd").exists() and (out / "radial_consistent_crater.vtu").exists()
+    assert not (out / "radial.pvd").exists() and not list(out.glob("radial_0*.vtu"))
+    assert len(list(out.glob("radial_consistent_0*.vtu"))) >= 10
+    rows = [ln for ln in (out / "report.md").read_text().splitlines() if ln.startswith("| R+ ")]
+    assert rows == [f"| R+ (intermediate crater radius) [m] | - | {m['radial_consistent']['crater_radius']:.4g} | - | "
+                    f"{m['observed']['crater_radius']:.4g} |"]
+    assert "radial (consistent) model, 60 cells" in capsys.readouterr().out
+
+
+def test_radial_is_the_paper_variant_whatever_the_scene_says(tmp_path, monkeypatch, capsys):
+    """A scene with model.variant = "consistent": --only radial still runs the paper variant
+    (and says so in the notes); --only radial_consistent the consistent one."""
+    import radial.scene
+    base = open(radial.scene.shipped_scene_path("sand-404"), encoding="utf-8").read()
+    assert "[model]\n" in base
+    p = tmp_path / "c.toml"
+    p.write_text(base.replace("[model]\n", '[model]\nvariant = "consistent"\n', 1))
+    seen = _variants_seen(monkeypatch)
+    assert main(["run", str(p), "--only", "radial", "--cells", "40", "--out", str(tmp_path / "a")]) == 0
+    assert seen and set(seen) == {"paper"}
+    m = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    assert m["radial"]["variant"] == "paper" and m["resolved_scene"]["model"]["variant"] == "consistent"
+    assert "the column 'radial' is the paper variant" in (tmp_path / "a" / "report.md").read_text()
+    seen.clear()
+    assert main(["run", str(p), "--only", "radial_consistent", "--cells", "40", "--out", str(tmp_path / "b")]) == 0
+    assert set(seen) == {"consistent"}
+
+
+def test_only_with_a_bad_name_lists_the_models():
+    code, out, err = run_cli("run", "sand-404", "--only", "radial-consistent")
+    assert code == 2 and "Traceback" not in err
+    assert "radial-consistent" in err and "radial, radial_consistent, fem2d" in err, err
+
+
+def test_figures_have_a_curve_for_each_variant(tmp_path, monkeypatch):
+    """The histories, pressure and heap figures and the crater bars of a run with both radial
+    variants: a curve (a bar) labelled 'radial (paper)' and one 'radial (consistent)'."""
+    pytest.importorskip("matplotlib")
+    import radial
+    from compare import figures
+    from compare.run import Run, _figures, compute, make_metrics
+    scene = radial.load_scene("sand-404")
+    a, b = compute(scene, "radial", 60, "coarse", echo=lambda *x: None), \
+        compute(scene, "radial_consistent", 60, "coarse", echo=lambda *x: None)
+    run = Run(results={**a.results, **b.results}, notes=[])
+    labels = {}
+    real = figures.save
+
+    def spy(fig, path):
+        labels[path.name] = {t.get_text() for ax in fig.axes for t in
+                             (ax.get_legend().get_texts() if ax.get_legend() else [])}
+        labels[path.name] |= {t.get_text() for ax in fig.axes for t in ax.get_xticklabels()}
+        return real(fig, path)
+    monkeypatch.setattr(figures, "save", spy)
+    fig = _figures(tmp_path, scene, run, make_metrics(scene, run))
+    assert {"histories", "pressure", "heap", "craters"} <= set(fig)
+    for name in ("histories.png", "pressure.png", "heap.png"):
+        assert {"radial (paper)", "radial (consistent)"} <= labels[name], (name, labels[name])
+    assert {"radial (paper) R+", "radial (consistent) R+"} <= labels["craters.png"]
+
+
+def test_sweep_has_a_column_set_per_radial_variant(tmp_path, monkeypatch, capsys):
+    seen = _variants_seen(monkeypatch)
+    spec = tmp_path / "s.toml"
+    spec.write_text('base = "sand-404"\nmodels = ["radial", "radial_consistent"]\ncells = 40\n'
+                    '[vary]\n"medium.friction" = {values = [0.6, 0.8]}\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "sw"), "--workers", "1"]) == 0
+    import csv
+    rows = list(csv.DictReader(open(tmp_path / "sw" / "results.csv")))
+    assert len(rows) == 2
+    for r in rows:
+        for m in ("radial", "radial_consistent"):
+            assert r[f"{m}_outcome"] == "ejection" and float(r[f"{m}_crater_radius"]) > 0
+    assert seen.count("paper") == 2 and seen.count("consistent") == 2

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from compare.cli import main
-from compare.report import COMPARISON_ROWS, RESULT_ROWS, fmt, pct
+from compare.report import COMPARISON_ROWS, RESULT_ROWS, consistent_rows, fmt, pct
 
 meshio = pytest.importorskip("meshio")
 pv = pytest.importorskip("pyvista")
@@ -24,23 +24,37 @@ def run(tmp_path_factory):
 def test_metrics_follow_the_contract(run):
     out, m, _ = run
     assert m["scene"] == "sand-404"
-    for key in ("outcome", "crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity", "cells",
-                "wall_time"):
-        assert key in m["radial"]
+    for model in ("radial", "radial_consistent"):             # both radial variants, the same fields
+        for key in ("outcome", "crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity", "cells",
+                    "wall_time"):
+            assert key in m[model], (model, key)
+        assert set(m[model]) == set(m["radial"])
+    assert m["radial"]["variant"] == "paper" and m["radial_consistent"]["variant"] == "consistent"
     for key in ("outcome", "crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity", "dofs",
                 "volume_drift", "wall_time"):
         assert key in m["fem2d"]
     for key in ("crater_radius_rel_diff", "dome_profile_max_diff_over_H", "speedup"):
         assert np.isfinite(m["comparison"][key])
     assert m["comparison"]["speedup"] == pytest.approx(m["fem2d"]["wall_time"] / m["radial"]["wall_time"])
+    cc = m["comparison_consistent"]                          # the same comparison for the consistent variant
+    for key in ("crater_radius_rel_diff", "dome_profile_max_diff_over_H", "speedup"):
+        assert np.isfinite(cc[key])
+    assert cc["speedup"] == pytest.approx(m["fem2d"]["wall_time"] / m["radial_consistent"]["wall_time"])
+    assert cc["crater_radius_rel_diff"] == pytest.approx(m["radial_consistent"]["crater_radius"]
+                                                         / m["fem2d"]["crater_radius"] - 1.0)
+    assert cc["radial_consistent_vs_observed_rel_diff"] == pytest.approx(
+        m["radial_consistent"]["crater_radius_final"] / m["observed"]["crater_radius"] - 1.0)
+    assert "radial_consistent_vs_observed_rel_diff" not in m["comparison"]
     assert (out / "scene.toml").read_text().count("[charge]") == 1
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]      # no temporary folder left
 
 
-def _table(report, header):
-    """Rows of the markdown table that follows the line `header`: {first cell: [cells]}."""
+def _table(report, header, after=None):
+    """Rows of the markdown table that follows the line `header` (the first one after the line
+    `after`, if given): {first cell: [cells]}."""
     lines = report.splitlines()
-    i = next(k for k, line in enumerate(lines) if line.startswith(header))
+    start = lines.index(after) if after else 0
+    i = next(k for k, line in enumerate(lines) if k > start and line.startswith(header))
     rows = {}
     for line in lines[i + 2:]:
         if not line.startswith("|"):
@@ -52,27 +66,31 @@ def _table(report, header):
 
 def test_report_numbers_equal_the_metrics(run):
     _, m, report = run
-    res = _table(report, "| | radial | fem2d | observed |")
+    res = _table(report, "| | radial (paper) | radial (consistent) | fem2d | observed |")
     assert len(res) >= len(RESULT_ROWS)
     for label, key, okey in RESULT_ROWS:
         assert res[label][0] == fmt(m["radial"][key]), label
-        assert res[label][1] == fmt(m["fem2d"][key]), label
+        assert res[label][1] == fmt(m["radial_consistent"][key]), label
+        assert res[label][2] == fmt(m["fem2d"][key]), label
         if okey:
-            assert res[label][2] == fmt(m["observed"].get(okey)), label
-    comp = _table(report, "| quantity | value |")
-    c = m["comparison"]
-    shown = 0
-    for label, key, kind in COMPARISON_ROWS:
-        if key in c:
-            assert comp[label][0] == (pct(c[key]) if kind == "pct" else fmt(c[key])), label
-            shown += 1
-        else:
-            assert label not in comp
-    assert shown >= 10 and len(comp) == shown
-    prof = _table(report, "| matched at | max / H |")
-    assert set(prof) == set(c["profiles"])
-    for lab, d in c["profiles"].items():
-        assert prof[lab][0] == fmt(d["max_over_H"]) and prof[lab][1] == fmt(d["rms_over_H"])
+            assert res[label][3] == fmt(m["observed"].get(okey)), label
+    for block, rows, title, least in (("comparison", COMPARISON_ROWS, "## Comparison", 10),
+                                      ("comparison_consistent", consistent_rows(),
+                                       "## Comparison: the consistent variant", 9)):
+        comp = _table(report, "| quantity | value |", after=title)
+        c = m[block]
+        shown = 0
+        for label, key, kind in rows:
+            if key in c:
+                assert comp[label][0] == (pct(c[key]) if kind == "pct" else fmt(c[key])), (block, label)
+                shown += 1
+            else:
+                assert label not in comp
+        assert shown >= least and len(comp) == shown, (block, shown, len(comp))
+        prof = _table(report, "| matched at | max / H |", after=title)
+        assert set(prof) == set(c["profiles"])
+        for lab, d in c["profiles"].items():
+            assert prof[lab][0] == fmt(d["max_over_H"]) and prof[lab][1] == fmt(d["rms_over_H"])
 
 
 def test_figures_exist_and_are_images(run):
@@ -87,11 +105,11 @@ def test_figures_exist_and_are_images(run):
         assert np.ptp(img[..., :3]) > 0.1                   # not a blank picture
 
 
-FIELDS = {"radial": {"v_r", "tau0", "pressure"},
+FIELDS = {"radial": {"v_r", "tau0", "pressure"}, "radial_consistent": {"v_r", "tau0", "pressure"},
           "fem2d": {"velocity", "pressure", "sqrtJ2", "plastic_strain", "yielding", "initial_position"}}
 
 
-@pytest.mark.parametrize("series", ["radial", "fem2d"])
+@pytest.mark.parametrize("series", ["radial", "radial_consistent", "fem2d"])
 def test_vtk_series_reopen_with_their_times(run, series):
     out, m, _ = run
     pvd = out / f"{series}.pvd"
@@ -111,7 +129,7 @@ def test_vtk_series_reopen_with_their_times(run, series):
     assert grid.n_cells > 100
 
 
-@pytest.mark.parametrize("name", ["radial_crater.vtu", "fem2d_crater.vtu"])
+@pytest.mark.parametrize("name", ["radial_crater.vtu", "radial_consistent_crater.vtu", "fem2d_crater.vtu"])
 def test_crater_profiles_reopen(run, name):
     out, _, _ = run
     mesh = meshio.read(out / name)
