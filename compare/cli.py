@@ -1,9 +1,10 @@
 """The `compare` command line.
 
     compare list
-    compare run SCENE [--only radial|fem2d] [--resolution coarse|medium|fine] [--cells N] [--out DIR]
+    compare run SCENE [--only radial|radial_consistent|fem2d] [--resolution coarse|medium|fine] [--cells N] [--out DIR]
     compare convergence SCENE [--cells 25,50,...] [--resolutions coarse,medium,fine] [--out DIR] [--reuse]
     compare sweep SPEC [--out DIR] [--scheduler ADDRESS] [--workers N]
+    compare decompose SCENE [--resolution coarse|medium|fine] [--cells N] [--out DIR]
 
 Bad input (an unknown scene, a bad value, an unknown key or option, an unreadable file) ends
 with exit status 2 and one message naming the file, the key and what is allowed; no traceback.
@@ -19,7 +20,7 @@ import radial
 from radial.scene import SceneError, load_scene, scene_names
 
 from .errors import EnvironmentFailure, UsageError
-from .names import DEFAULT_RESOLUTION, MODELS, RADIAL_CELLS, RESOLUTIONS
+from .names import DECOMPOSE_RESOLUTION, DEFAULT_RESOLUTION, MODELS, RADIAL_CELLS, RESOLUTIONS
 from .outputs import OutputError
 
 
@@ -91,7 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("list", help="the shipped scenes, one a line, with title and source")
     r = sub.add_parser("run", help="run a scene with both models (or --only one) and write the outputs")
     r.add_argument("scene", help="a shipped scene's name (see `compare list`) or a path to a TOML file")
-    r.add_argument("--only", type=_choice(MODELS), help="run only this model")
+    r.add_argument("--only", type=_choice(MODELS), help="run only this model: radial (the paper variant), "
+                   "radial_consistent (the consistent variant) or fem2d (default: all three)")
     r.add_argument("--resolution", type=_choice(RESOLUTIONS), default=DEFAULT_RESOLUTION,
                    help=f"fem2d mesh preset (default: {DEFAULT_RESOLUTION})")
     r.add_argument("--cells", type=_cells, default=200, help="radial model: cells in theta (default 200)")
@@ -123,7 +125,27 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run on this Dask distributed scheduler (e.g. tcp://host:8786) instead of local processes")
     w.add_argument("--workers", type=_workers, default=None,
                    help="local processes (default: the machine's cores; 1 runs in this process)")
+    d = sub.add_parser("decompose", help="the gap between the radial model and fem2d, split into parts: fem2d with "
+                       "one more of the radial model's assumptions switched on at each link of a chain")
+    d.add_argument("scene", help="a shipped scene's name or a path to a TOML file")
+    d.add_argument("--resolution", type=_choice(RESOLUTIONS), default=DECOMPOSE_RESOLUTION,
+                   help=f"fem2d mesh preset of every fem2d link (default: {DECOMPOSE_RESOLUTION}; seven fem2d runs)")
+    d.add_argument("--cells", type=_cells, default=200, help="radial model: cells in theta (default 200)")
+    d.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>-decompose/)")
+    d.add_argument("--force", action="store_true", help="replace an output folder of another compare command "
+                   "(never a folder with files compare did not write)")
     return p
+
+
+def cmd_decompose(args) -> int:
+    """Exit status 0 when every part is defined and they add up; 1 when a link failed (or the
+    reference has no crater): the outputs are written all the same and say which parts are
+    undefined."""
+    from .decompose import DECOMPOSITION_FAILED, run_decompose
+    scene = load_scene(args.scene)
+    out = args.out if args.out is not None else Path("runs") / f"{scene.name}-decompose"
+    d = run_decompose(scene, out, resolution=args.resolution, cells=args.cells, force=args.force, echo=echo)
+    return 0 if d["summary"]["status"] == "ok" else DECOMPOSITION_FAILED
 
 
 def echo(*a, **k):
@@ -237,7 +259,7 @@ def main(argv=None) -> int:
     try:
         args = parser.parse_args(argv)
         return {"list": cmd_list, "run": cmd_run, "convergence": cmd_convergence,
-                "sweep": cmd_sweep}[args.command](args)
+                "sweep": cmd_sweep, "decompose": cmd_decompose}[args.command](args)
     except (UsageError, SceneError, OutputError, radial.SolverOptionError) as e:
         with _Stopping(restore=argv is not None):
             print(f"error: {e}", file=sys.stderr)

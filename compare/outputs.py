@@ -40,6 +40,7 @@ LEGACY = {
     "run": ("metrics.json", "report.md", "scene.toml", "*.png", "*.pvd", "*.vtu"),
     "convergence": ("convergence.md", "convergence.json", "convergence.png", "fem2d_*.json", "fem2d_*_steps.csv"),
     "sweep": ("results.csv", "sweep.json"),
+    "decompose": ("decompose.md", "decompose.json", "decompose.csv", "decompose.png"),
 }
 _PART = re.compile(r"^\.(?P<name>.+)\.[^.]+\.part$")       # a temporary name of atomic_write
 
@@ -245,6 +246,8 @@ def _legacy_record(folder, cmd, names):
     if cmd == "run":
         d = _json(folder / "metrics.json")
         return d is not None and {"scene", "code_version", "resolved_scene"} <= set(d)
+    if cmd == "decompose":                     # newer than the marker: never written without it
+        return False
     if cmd == "sweep":
         d = _json(folder / "sweep.json")
         return d is not None and {"spec", "fingerprint"} <= set(d)
