@@ -173,6 +173,11 @@ def _record(link, index, res=None, wall=None, error=None):
                        for p in (getattr(res, "profiles", None) or []) if not p.label.startswith("t=")])
     if link.model == "fem2d":
         e.update(dofs=int(getattr(res, "dofs", 0) or 0), volume_drift=float(getattr(res, "volume_drift", math.nan)))
+        used = getattr(res, "switches", None)          # what fem2d says it ran with (FemResult.switches)
+        if isinstance(used, dict):
+            e["switches_used"] = dict(used)
+            if any(used.get(k) != v for k, v in link.switches.items()):
+                e["remark"] = f"fem2d ran with {used}, not the link's {link.switches}"
     if error:
         e["error"] = error
     return e
