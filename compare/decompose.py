@@ -418,11 +418,12 @@ def _progress_line(*a):
 
 
 def run_decompose(scene, out, resolution=DECOMPOSE_RESOLUTION, cells=200, force=False, echo=print,
-                  progress=_progress_line) -> dict:
+                  progress=_progress_line, extras=True) -> dict:
     """The decomposition of a scene into the folder out (the policy of compare.outputs: new,
     empty or an earlier `compare decompose` output; force: or another compare command's).
     resolution: fem2d's preset, or a dict preset (n_up, n_down, growth; the tests' coarser
-    mesh). Returns decompose.json's dict; its summary's status is "ok" or "undefined"."""
+    mesh); extras: also the two rows beside the chain (the command always has them). Returns
+    decompose.json's dict; its summary's status is "ok" or "undefined"."""
     from .outputs import InPlace, signals_held
     from .run import _have, code_version
     import os
@@ -430,12 +431,12 @@ def run_decompose(scene, out, resolution=DECOMPOSE_RESOLUTION, cells=200, force=
     folder = InPlace(out, "decompose", force=force)            # refuses a folder that is not ours, before any work
     if "decompose.png" in folder.files:                          # no figure of an earlier run beside new numbers
         folder.remove("decompose.png")
-    links = chain(scene, cells)
+    links = [lk for lk in chain(scene, cells) if extras or lk.chain]
     H = float(scene["charge.depth"])
     rises = profile_rises(scene)
     bl = rise_label(float(scene["model.breakdown_rise"]))
     d = {"scene": scene.name, "resolution": resolution if isinstance(resolution, str) else dict(resolution),
-         "cells": cells, "H": H, "breakdown_label": bl, "complete": False, "commit": commit(),
+         "cells": cells, "H": H, "breakdown_label": bl, "complete": False, "extras": bool(extras), "commit": commit(),
          "code_version": code_version(), "switch_defaults": dict(SWITCHES), "links": [], "summary": {}}
     entries = {}
     order = [i for i, lk in enumerate(links) if lk.model != "fem2d"] + \

@@ -326,22 +326,28 @@ def _has_switches():
     return all(k in params for k in SWITCHES)
 
 
-@pytest.mark.skipif(not _has_switches(), reason="fem2d.solve has no switches yet (branch fem2d-switches)")
+NEEDS_SWITCHES = pytest.mark.skipif(not _has_switches(), reason="fem2d.solve has no switches yet "
+                                    "(branch fem2d-switches)")
+
+
+@NEEDS_SWITCHES
 def test_sand_chain_on_an_extra_coarse_mesh(tmp_path):
-    """sand-404, the seven fem2d runs on XCOARSE: every link answers, the parts add up to the
-    gap within 2 pp, each link carries its switches; the reference is the plain fem2d run
-    (within a discretisation error of the coarse preset's R+, tests/data/fem2d_reference.json)."""
+    """sand-404, the chain's six fem2d runs on XCOARSE (about 50 s; the rows beside the chain
+    left out): every link answers, the parts add up to the gap within 2 pp, each link carries
+    its switches and fem2d says it ran with them; the reference is the plain fem2d run (within
+    a discretisation error of the coarse preset's R+, tests/data/fem2d_reference.json)."""
     out = tmp_path / "d"
-    d = run_decompose(SAND, out, resolution=XCOARSE, cells=100, echo=lambda *a: None)
+    d = run_decompose(SAND, out, resolution=XCOARSE, cells=100, echo=lambda *a: None, extras=False)
     assert {"decompose.json", "decompose.md", "decompose.csv", "decompose.png"} <= {p.name for p in out.iterdir()}
     es = d["links"]
-    assert [e["switches"] for e in es[:6]] == CHAIN_SWITCHES and es[7]["switches"] == CONSISTENT_FEM
+    assert len(es) == 7 and [e["switches"] for e in es[:6]] == CHAIN_SWITCHES
     for e in es:
         assert e["outcome"] in ("ejection", "fallback", "camouflet"), (e["label"], e["outcome"], e.get("error"))
         assert math.isfinite(e["crater_radius"]) and e["wall_time"] > 0
+    for e in es[:6]:
+        assert {k: e["switches_used"][k] for k in SWITCHES} == e["switches"]
     ref = json.loads((Path(__file__).parent / "data" / "fem2d_reference.json").read_text())
-    ref = ref["scenes"]["sand-404"]["crater_radius"]                   # the coarse preset's
-    assert es[0]["crater_radius"] == pytest.approx(ref, rel=0.15)
+    assert es[0]["crater_radius"] == pytest.approx(ref["scenes"]["sand-404"]["crater_radius"], rel=0.1)
     assert es[6]["crater_radius"] == pytest.approx(radial.solve(SAND, 100).crater_radius, rel=1e-12)
     sm = d["summary"]
     assert sm["status"] == "ok"
@@ -349,3 +355,21 @@ def test_sand_chain_on_an_extra_coarse_mesh(tmp_path):
     assert abs(sum(parts) - 100 * (es[6]["crater_radius"] / es[0]["crater_radius"] - 1)) < TOLERANCE_PP
     kept = json.loads((out / "decompose.json").read_text())
     assert kept["complete"] is True and kept["summary"]["total_gap_pp"] == pytest.approx(sm["total_gap_pp"])
+    md = (out / "decompose.md").read_text()
+    assert f"**{sm['total_gap_pp']:+.2f}**" in md and "beside the chain" not in md
+
+
+@pytest.mark.slow
+@NEEDS_SWITCHES
+def test_sand_decompose_at_the_coarse_preset(tmp_path, capsys):
+    """The command as documented (coarse, every row): exit 0, link 0 is the pinned coarse
+    reference run (tests/data/fem2d_reference.json, 1e-6), link 6 the radial model at 200 cells."""
+    out = tmp_path / "d"
+    assert main(["decompose", "sand-404", "--out", str(out)]) == 0
+    d = json.loads((out / "decompose.json").read_text())
+    es = d["links"]
+    ref = json.loads((Path(__file__).parent / "data" / "fem2d_reference.json").read_text())["scenes"]["sand-404"]
+    assert es[0]["crater_radius"] == pytest.approx(ref["crater_radius"], rel=1e-6)
+    assert es[0]["breakdown_time"] == pytest.approx(ref["breakdown_time"], rel=1e-6)
+    assert es[6]["crater_radius"] == pytest.approx(radial.solve(SAND, 200).crater_radius, rel=1e-12)
+    assert len(es) == 9 and d["summary"]["status"] == "ok" and abs(d["summary"]["difference_pp"]) < TOLERANCE_PP
