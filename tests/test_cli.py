@@ -130,13 +130,16 @@ def test_radial_vtk_revolved_into_3d(tmp_path):
 
 
 def _start_and_interrupt(tmp_path, out, after):
-    """`compare run sand-404 --resolution coarse`, SIGTERM `after` s into the fem2d run."""
+    """`compare run sand-404 --resolution coarse`, SIGTERM `after` s into the fem2d run (after
+    the summary of the last radial variant)."""
     import signal
     import time
     p = subprocess.Popen([sys.executable, "-m", "compare.cli", "run", "sand-404", "--resolution", "coarse",
                           "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    for line in p.stdout:                                   # the radial summary comes first
-        if "wall time" in line:
+    seen = False
+    for line in p.stdout:                                   # the radial summaries come first (paper, consistent)
+        seen = seen or "radial (consistent) model" in line
+        if seen and "wall time" in line:
             break
     time.sleep(after)
     p.send_signal(signal.SIGTERM)

@@ -211,7 +211,8 @@ def test_sigterm_reaches_a_radial_solve_called_from_python(tmp_path):
 
 def test_ctrl_c_during_fem2d_keeps_the_frames_within_2_s(tmp_path):
     p = _start(["run", "sand-404", "--resolution", "coarse", "--out", "o"], tmp_path)
-    _wait_for_line(p, "wall time")                        # the radial summary: fem2d is running
+    _wait_for_line(p, "radial (consistent) model")        # the radial summaries (paper, then consistent)
+    _wait_for_line(p, "wall time")                        # the last one's end: fem2d is running
     time.sleep(3.0)
     took, out, err, left = _signal_and_time(p, signal.SIGINT, True)
     assert p.returncode == 130 and "Traceback" not in err, err
