@@ -54,6 +54,8 @@ from radial.problem import CraterResult, Profile, cavity_pressure_at_start, char
 from .mesh import RayMeshSpec, quality, ray_mesh
 from .presets import PRESETS
 from .stepper import Material, Setup, Simulation, State, StepFailed, dof_positions
+from .switches import DEFAULTS as SWITCH_DEFAULTS
+from .switches import angle_from_vertical, check_switches, point_mass_factor
 
 __all__ = ["PRESETS", "solve", "FemResult", "Interrupted", "OUTCOMES"]
 
@@ -103,20 +105,33 @@ class FemResult(CraterResult):
     breakdown_fields: dict | None = None
     min_angle_deg: float = float("nan")        # the smallest element angle met over the run
     min_jacobian_ratio: float = float("nan")   # the smallest min/max Jacobian of an element met
+    # the switches towards the radial model the run used (fem2d.switches; cone in degrees or None)
+    switches: dict = dataclasses.field(default_factory=lambda: dict(SWITCH_DEFAULTS))
 
     def _title(self):
         return f"fem2d reference, {self.resolution} ({self.dofs} DOFs)"
 
+    def switched(self):
+        """The switches that differ from the continuum's defaults: {name: value}."""
+        return {k: v for k, v in self.switches.items() if SWITCH_DEFAULTS[k] != v}
+
     def _metrics_extra(self):
-        return {"dofs": int(self.dofs), "volume_drift": float(self.volume_drift), "resolution": self.resolution,
-                "remeshes": int(self.remeshes), "energy_error": float(self.energy_error),
-                "min_angle_deg": float(self.min_angle_deg), "min_jacobian_ratio": float(self.min_jacobian_ratio)}
+        out = {"dofs": int(self.dofs), "volume_drift": float(self.volume_drift), "resolution": self.resolution,
+               "remeshes": int(self.remeshes), "energy_error": float(self.energy_error),
+               "min_angle_deg": float(self.min_angle_deg), "min_jacobian_ratio": float(self.min_jacobian_ratio)}
+        if self.switched():                    # the continuum's metrics stay as they were
+            out["switches"] = dict(self.switches)
+        return out
 
     def _summary_extra(self):
-        return [f"  steps / remeshes / wall time     {self.steps} / {self.remeshes} / {self.wall_time:.1f} s",
-                f"  volume drift / energy budget     {self.volume_drift:.1e} / {self.energy_error:.1e}",
-                f"  worst element met                {self.min_angle_deg:.3g} deg, Jacobian ratio "
-                f"{self.min_jacobian_ratio:.3g}"]
+        lines = [f"  steps / remeshes / wall time     {self.steps} / {self.remeshes} / {self.wall_time:.1f} s",
+                 f"  volume drift / energy budget     {self.volume_drift:.1e} / {self.energy_error:.1e}",
+                 f"  worst element met                {self.min_angle_deg:.3g} deg, Jacobian ratio "
+                 f"{self.min_jacobian_ratio:.3g}"]
+        if self.switched():
+            lines.append("  switches towards the radial model " +
+                         ", ".join(f"{k} = {v!r}" for k, v in self.switched().items()))
+        return lines
 
 
 # ------------------------------------------------------------------------------ set-up
@@ -127,15 +142,23 @@ class FemResult(CraterResult):
 HEAP_BINS = 120
 
 
-def scene_setup(scene):
+def scene_setup(scene, switches=None):
+    """The stepper's Setup of a scene and p1(0); `switches` (fem2d.switches.check_switches' dict,
+    None: the defaults) sets the kinematics, the deviator, the cone and the overburden."""
     values = scene.values
     p1_0 = cavity_pressure_at_start(values)
     mat = Material(values["medium.density"], values["medium.shear_modulus"], values["medium.cohesion"],
                    values["medium.friction"])
-    return Setup(mat, gravity=values["ambient.gravity"], roller=("axis",), fixed=("far",),
-                 pressures={"surface": values["ambient.pressure"]},
-                 gas=("cavity", float(p1_0), values["charge.gamma"]),
-                 lithostatic=(values["ambient.pressure"], 0.0), dynamic=True), p1_0
+    setup = Setup(mat, gravity=values["ambient.gravity"], roller=("axis",), fixed=("far",),
+                  pressures={"surface": values["ambient.pressure"]},
+                  gas=("cavity", float(p1_0), values["charge.gamma"]),
+                  lithostatic=(values["ambient.pressure"], 0.0), dynamic=True)
+    if switches is not None:
+        setup.centre = (0.0, -values["charge.depth"])
+        setup.kinematics, setup.deviator = switches["kinematics"], switches["deviator"]
+        setup.cone = None if switches["cone"] is None else math.radians(switches["cone"])
+        setup.overburden = switches["overburden"]
+    return setup, p1_0
 
 
 def scene_mesh(scene, resolution, far=FAR):
@@ -148,8 +171,10 @@ def scene_mesh(scene, resolution, far=FAR):
     return ray_mesh(spec), spec, pr
 
 
-def initial_velocity(scene, Rf):
-    """v_r = Q(theta) / R^2 about the charge, Q from (4.1) with r2 the distance to the boundary."""
+def initial_velocity(scene, Rf, initial="field", cone=None):
+    """v_r = Q(theta) / R^2 about the charge, Q from (4.1) with r2 the distance to the boundary.
+    initial = "point-mass": each ray's Q times fem2d.switches.point_mass_factor (the ray's kinetic
+    energy that of the radial model's point mass); cone (degrees): zero beyond theta0."""
     values = scene.values
     H, r1, rho = values["charge.depth"], values["charge.cavity_radius"], values["medium.density"]
     alpha, E = values["charge.kinetic_fraction"], values["charge.energy"]
@@ -165,6 +190,10 @@ def initial_velocity(scene, Rf):
         M = r2 ** 3 - r1 ** 3
         v0 = eq.initial_velocity(np.full_like(r2, r1), r2, M, alpha, E, rho)       # (4.1)
         Q = eq.flux(eq.sum_squares(r1, r2), v0)                                      # (2.7)
+        if initial == "point-mass":
+            Q = Q * point_mass_factor(r1, r2)
+        if cone is not None:
+            Q = np.where(angle_from_vertical(r, z, (0.0, -H)) > math.radians(cone), 0.0, Q)
         vr = Q / np.maximum(R, 1e-300) ** 2
         return vr * np.sin(th), vr * np.cos(th)
     return fn
@@ -314,19 +343,23 @@ class DomeRun:
 
     def __init__(self, scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
                  frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
-                 motion=0.05, damping=0.0):
+                 motion=0.05, damping=0.0, kinematics="free", deviator="full", cone=None, overburden=True,
+                 initial="field"):
         self.t_start = _time.perf_counter()
         scene = load_scene(scene)
         if isinstance(resolution, str) and resolution not in PRESETS:
             raise ValueError(f"resolution = {resolution!r}: it must be one of {', '.join(PRESETS)}")
         self.scene, self.resolution = scene, resolution
         values = scene.values
+        self.switches = sw = check_switches(kinematics, deviator, cone, overburden, initial,
+                                            theta_max_deg=values.get("model.theta_max_deg"))
         self.H = H = values["charge.depth"]
         self.rho = values["medium.density"]
-        setup, self.p1_0 = scene_setup(scene)
+        setup, self.p1_0 = scene_setup(scene, sw)
         setup.damping = damping
         rm, self.spec, self.preset = scene_mesh(scene, resolution, far)
-        self.sim = Simulation(rm.quadratic(), setup, velocity=initial_velocity(scene, self.spec.Rf))
+        self.sim = Simulation(rm.quadratic(), setup,
+                              velocity=initial_velocity(scene, self.spec.Rf, sw["initial"], sw["cone"]))
         self.rise_break = values["model.breakdown_rise"] * H
         self.t_char = characteristic_time(values, self.p1_0)
         self.t_max = max_time(values, self.p1_0)
@@ -566,7 +599,7 @@ class DomeRun:
                         wall_time=0.0, volume_drift=float(state.space.volume() / self.vol0 - 1.0),
                         energy_error=_energy_error(hist), cavity_pressure=float(state.p1),
                         cavity_volume=float(2 * math.pi * state.V1), history=hist, profiles=self.profiles,
-                        frames=self.frames, notes=self.notes, scene=self.scene)
+                        frames=self.frames, notes=self.notes, scene=self.scene, switches=dict(self.switches))
         if self.outcome == "breakdown":
             self._crater(res, state, values)
         res.breakdown_mesh = state.space.mesh
@@ -622,15 +655,25 @@ class DomeRun:
 
 def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
           frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
-          motion=0.05, damping=0.0):
+          motion=0.05, damping=0.0, kinematics="free", deviator="full", cone=None, overburden=True,
+          initial="field"):
     """Run the finite-element reference on a scene (a Scene, a shipped name or a path).
 
     resolution: "coarse", "medium" or "fine" (PRESETS). motion: largest move of the surface in
     a step, as a fraction of the smallest element size at the surface. Returns a FemResult;
-    Ctrl-C (KeyboardInterrupt) raises Interrupted carrying the result to the last finished step."""
+    Ctrl-C (KeyboardInterrupt) raises Interrupted carrying the result to the last finished step.
+
+    The switches towards the radial model (fem2d.switches, docs/fem2d.md; the defaults are the
+    continuum): kinematics "free" | "radial" (every node moves along its ray from the charge),
+    deviator "full" | "ray-shear" (only tau_r_theta carries deviatoric stress, (3.4)), cone None |
+    theta0 in degrees | "scene" (model.theta_max_deg; the material initially beyond it is held),
+    overburden True | False (False: the yield pressure without rho g depth0, as the radial p0),
+    initial "field" | "point-mass" (each ray's kinetic energy the radial model's m v0^2 / 2).
+    The result's `switches` records them."""
     run = DomeRun(scene, resolution, profile_rises=profile_rises, profile_times=profile_times,
                   frame_times=frame_times, progress=progress, far=far, max_steps=max_steps,
-                  remesh_angle=remesh_angle, remesh_ratio=remesh_ratio, motion=motion, damping=damping)
+                  remesh_angle=remesh_angle, remesh_ratio=remesh_ratio, motion=motion, damping=damping,
+                  kinematics=kinematics, deviator=deviator, cone=cone, overburden=overburden, initial=initial)
     dt = run.first_dt()
     snap = run.snapshot()
     while run.outcome is None:

@@ -22,6 +22,15 @@ gives ds = D_alg d(de) + (ds/dp) dp with D_alg = 2 mu P_dev (elastic) or
 2 mu beta (P_dev - n n) (plastic, beta = tau_y / tau_trial, n = s_trial / |s_trial|) and
 ds/dp = sqrt(2) k n (plastic, tau_y > 0). The rotation of s_n is left out of the tangent
 (it is second order in a step).
+
+Two switches of fem2d.solve (fem2d.switches) change the return map:
+- deviator = "ray-shear" (`mode` = e_s, a unit deviatoric Mandel vector at each point): only
+  that mode carries stress, s = sigma_s e_s, sigma_s_trial = s_rot : e_s + 2 mu de : e_s, the
+  same yield test |sigma_s| / sqrt 2 <= tau_y, D_alg = 2 mu beta (1 - plastic) e_s e_s^T,
+  ds/dp = sqrt(2) k n with n = sign(sigma_s_trial) e_s (the formulas above with P_dev replaced
+  by the projector e_s e_s^T);
+- overburden = False (`p_lith`, the lithostatic part rho g depth0 at each point): the yield
+  pressure is p - p_lith (yield_limit).
 """
 from __future__ import annotations
 
@@ -89,16 +98,45 @@ def rotate(s, w):
     return np.array([rr, zz, stt, S2 * rz])
 
 
-def return_map(s_old, g, p, mu, c, k, tangent=True):
+def yield_limit(c, k, p, p_lith=None):
+    """The yield stress tau_y = max(c + k p_y, 0) and where it is above the tension cut-off
+    (c + k p_y > 0, where tau_y depends on p), p_y the yield pressure: p, or with the switch
+    overburden = False p - p_lith, p_lith = rho g depth0 the lithostatic part at the point's
+    initial depth (the radial model's p0, (3.5) and (3.8) of Guzhov & Korotkov, is linear
+    between p1 and p2 without it)."""
+    t = c + k * (p if p_lith is None else p - p_lith)
+    return np.maximum(t, 0.0), t > 0
+
+
+def return_map(s_old, g, p, mu, c, k, tangent=True, *, mode=None, p_lith=None):
     """One step of the material: returns s, sigma, plastic flag, D_alg (4,4,...), ds/dp (4,...),
     E = d(de)/dg (4,5,...), the plastic strain increment (equivalent shear) and tau_y. Without
-    `tangent`, D, ds/dp and E are left out (a residual alone does not need them)."""
+    `tangent`, D, ds/dp and E are left out (a residual alone does not need them). `mode`: the
+    unit Mandel vector e_s of deviator = "ray-shear" at each point (4, ...), the one mode that
+    carries deviatoric stress (None: the full deviator); `p_lith`: the lithostatic part left out
+    of the yield pressure (overburden = False; None: p itself), yield_limit.
+
+    "s_trial" is the stress the plastic strain of the step is measured from: (s_trial - s) /
+    (2 mu) is the plastic strain increment. With `mode` it is the rotated old stress plus the
+    elastic increment of the mode, s_rot + 2 mu (de : e_s) e_s: the part of s_rot outside the
+    mode, which the projection onto e_s drops (it appears when the rays turn against the
+    material, or after a remesh), counts with the plastic strain, so that the energy it held
+    is booked as dissipated (Simulation._budget) and the energy budget still closes."""
     de, w, E = strain_increment(g, derivative=tangent)
     s_rot = rotate(s_old, w)
-    s_tr = s_rot + 2.0 * mu * np.einsum("ij,j...->i...", P_DEV, de)
+    if mode is None:
+        s_tr = s_rot + 2.0 * mu * np.einsum("ij,j...->i...", P_DEV, de)
+        s_book = s_tr
+    else:
+        # deviator = "ray-shear": sigma_s_trial = s_rot : e_s + 2 mu de : e_s (e_s is deviatoric,
+        # so de : e_s = dev(de) : e_s)
+        de_s = np.einsum("i...,i...->...", mode, de)
+        sig_tr = np.einsum("i...,i...->...", mode, s_rot) + 2.0 * mu * de_s
+        s_tr = sig_tr * mode
+        s_book = s_rot + (2.0 * mu * de_s) * mode
     ntr = np.sqrt(np.einsum("i...,i...->...", s_tr, s_tr))
     tau_tr = ntr / S2
-    tau_y = np.maximum(c + k * p, 0.0)
+    tau_y, above = yield_limit(c, k, p, p_lith)
     plastic = tau_tr > tau_y
     safe = np.where(ntr > 0, ntr, 1.0)
     n = s_tr / safe
@@ -107,12 +145,13 @@ def return_map(s_old, g, p, mu, c, k, tangent=True):
     shape = p.shape
     dgamma = np.where(plastic, (tau_tr - tau_y) / mu, 0.0)     # plastic shear strain increment
     sigma = s - p * M_VEC.reshape(4, *([1] * len(shape)))
-    out = dict(s=s, sigma=sigma, plastic=plastic, dgamma=dgamma, tau_y=tau_y, s_trial=s_tr, s_rot=s_rot)
+    out = dict(s=s, sigma=sigma, plastic=plastic, dgamma=dgamma, tau_y=tau_y, s_trial=s_book, s_rot=s_rot)
     if not tangent:
         return out
-    D = 2.0 * mu * (beta[None, None] * P_DEV.reshape(4, 4, *([1] * len(shape)))
+    proj = P_DEV.reshape(4, 4, *([1] * len(shape))) if mode is None else np.einsum("i...,j...->ij...", mode, mode)
+    D = 2.0 * mu * (beta[None, None] * proj
                     - (plastic * beta)[None, None] * np.einsum("i...,j...->ij...", n, n))
-    dsdp = np.where(plastic & (c + k * p > 0), S2 * k, 0.0) * n
+    dsdp = np.where(plastic & above, S2 * k, 0.0) * n
     out.update(D=D, dsdp=dsdp, E=E)
     return out
 

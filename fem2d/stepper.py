@@ -40,7 +40,8 @@ import scipy.sparse.linalg as spla
 
 from .assembly import Pattern, Space, boundary_pieces
 from .boundary import volume_functional
-from .material import M_VEC, jacobian, piola, return_map
+from .material import M_VEC, jacobian, piola, return_map, yield_limit
+from .switches import cone_dofs, ray_basis, shear_mode
 
 __all__ = ["Material", "Setup", "State", "StepFailed", "Simulation", "velocity_dofs"]
 
@@ -79,6 +80,24 @@ class Setup:
     reuse_factor: bool = True                # modified Newton: keep the factorised tangent
     reuse_rate: float = 0.5                  # ... while the residual falls by this factor an iteration
     solver: str = "auto"                     # "superlu", "pardiso" or "auto" (pardiso if installed)
+    # the switches towards the radial model (fem2d.switches; the defaults are the continuum):
+    centre: tuple | None = None              # (r, z) of the charge centre, the origin of the rays
+    kinematics: str = "free"                 # "radial": every node's increment along its ray
+    deviator: str = "full"                   # "ray-shear": only the tau_r_theta mode carries stress
+    cone: float | None = None                # theta0 (rad): nodes initially beyond it are held
+    overburden: bool = True                  # False: the yield pressure leaves out the lithostatic part
+
+    def check(self):
+        """The switches' values (ValueError naming the field and what it may be)."""
+        if self.kinematics not in ("free", "radial"):
+            raise ValueError(f"kinematics = {self.kinematics!r}: it must be 'free' or 'radial'")
+        if self.deviator not in ("full", "ray-shear"):
+            raise ValueError(f"deviator = {self.deviator!r}: it must be 'full' or 'ray-shear'")
+        if (self.kinematics != "free" or self.deviator != "full" or self.cone is not None) and self.centre is None:
+            raise ValueError("kinematics = 'radial', deviator = 'ray-shear' and cone need the charge centre "
+                             "(Setup.centre)")
+        if not self.overburden and self.lithostatic is None:
+            raise ValueError("overburden = False needs the lithostatic state (Setup.lithostatic)")
 
 
 class LinearSolver:
@@ -176,6 +195,25 @@ def moved_mesh(space, du):
     return dataclasses.replace(m, doflocs=dl)
 
 
+def node_dofs(space):
+    """The two dofs (r, z) of every P2 node, vertices then edge midpoints: two arrays."""
+    ub = space.ub
+    return (np.concatenate([ub.nodal_dofs[0], ub.facet_dofs[0]]),
+            np.concatenate([ub.nodal_dofs[1], ub.facet_dofs[1]]))
+
+
+def _reduced(K, red):
+    """The system matrix in the unknowns a of u = T a (red = (T, n_a)): T^T K T; K itself when
+    red is None (free kinematics)."""
+    return K if red is None else (red[0].T @ K @ red[0]).tocsr()
+
+
+def _solve_reduced(solve, b, red):
+    """The solution of K x = b on the free unknowns through the factorised reduced matrix
+    (`solve` its solve): T (T^T K T)^-1 T^T b; solve(b) when red is None."""
+    return solve(b) if red is None else red[0] @ solve(red[0].T @ b)
+
+
 def velocity_dofs(space, fn):
     """Interpolate a velocity fn(r, z) -> (vr, vz) at the P2 nodes into a dof vector."""
     ub = space.ub
@@ -207,6 +245,7 @@ class State:
     V1_0: float = 0.0
     work: dict = dataclasses.field(default_factory=dict)   # accumulated energies / 2 pi
     work0: dict = dataclasses.field(default_factory=dict)  # the potentials at t = 0 (energies())
+    aux: dict = dataclasses.field(default_factory=dict, repr=False)  # per-state arrays of the switches
 
     @property
     def mesh(self):
@@ -281,6 +320,7 @@ class Simulation:
     Simulation(mesh, setup, state=st) goes on from a state st built on that mesh (remeshed())."""
 
     def __init__(self, mesh, setup: Setup, velocity=None, *, state=None):
+        setup.check()
         self.setup = setup
         self.linear = LinearSolver(setup.solver)
         self.factorisations = 0
@@ -295,7 +335,9 @@ class Simulation:
         self.state = state
 
     # -- set-up ------------------------------------------------------------------------------
-    def _pattern(self, space):
+    def _pattern(self, space, X0=None):
+        """The Pattern of a space: the held dofs (rollers, fixed boundaries, the pin, and with a
+        cone the nodes whose initial position X0, a dof vector, lies beyond it) and the loads."""
         su = self.setup
         names = list(su.pressures) + ([su.gas[0]] if su.gas else [])
         pieces = boundary_pieces(space, names)
@@ -305,12 +347,73 @@ class Simulation:
             zd = np.concatenate([ub.nodal_dofs[1], ub.facet_dofs[1]])
             d = ub.doflocs[:, zd]
             fixed.append(zd[[np.argmin((d[0] - su.pin_z[0]) ** 2 + (d[1] - su.pin_z[1]) ** 2)]])
+        if su.cone is not None:
+            nd = ub.nodal_dofs[:, space.mesh.t]                 # (2, 3, nel): the vertices' r, z dofs
+            fixed.append(cone_dofs(dof_positions(space) if X0 is None else X0, space.edofs, nd, su.centre,
+                                   su.cone))
         fixed = np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, int)
+        if su.cone is not None:
+            held = np.zeros(ub.N, bool)
+            held[fixed] = True
+            # an element whose three vertices are all held (by the cone and the far circle, at the
+            # corner of the ground) keeps only mid-side nodes free, too few for the three pressure
+            # dofs on it (Taylor-Hood's corner condition): held whole, until there is none
+            vd = ub.nodal_dofs[:, space.mesh.t]
+            while True:
+                corner = held[vd].all(axis=(0, 1)) & ~held[space.edofs].all(axis=0)
+                if not corner.any():
+                    break
+                held[space.edofs[:, corner]] = True
+            fixed = np.flatnonzero(held)
+            # the pressure dofs of elements that are held whole have no equation left (J = 1 there
+            # whatever p is): they are held too, at the value they have
+            moving = ~held[space.edofs].all(axis=0)
+            used = np.zeros(space.pb.N, bool)
+            used[space.pdofs[:, moving].ravel()] = True
+            fixed = np.concatenate([fixed, ub.N + np.flatnonzero(~used)])
         return Pattern(space, fixed, pieces=pieces, names=names, cavity=su.gas[0] if su.gas else None)
+
+    # -- the switches' arrays of a state (fem2d.switches) ---------------------------------------
+    def _lithostatic_part(self, space, X0):
+        """overburden = False: rho g (z_top - Z0) at the quadrature points, Z0 the height of each
+        point's initial position (the depth0 left out of the yield pressure); None with the
+        overburden (the default)."""
+        su = self.setup
+        if su.overburden:
+            return None
+        z_top = su.lithostatic[1]
+        return su.material.density * su.gravity * (z_top - space.vec_of(X0)[1])
+
+    def _point_fields(self, state):
+        """The return map's keyword arguments of the switches at the state's quadrature points:
+        mode (deviator = "ray-shear": e_s from the points' positions at the start of the step)
+        and p_lith (overburden = False); empty with the defaults. Kept on the state."""
+        su = self.setup
+        if "point" not in state.aux:
+            kw = {}
+            if su.deviator == "ray-shear":
+                kw["mode"] = shear_mode(state.space.r, state.space.z, su.centre)
+            p_lith = self._lithostatic_part(state.space, state.X0)
+            if p_lith is not None:
+                kw["p_lith"] = p_lith
+            state.aux["point"] = kw
+        return state.aux["point"]
+
+    def _reduction(self, state):
+        """kinematics = "radial": (T, n_a) of fem2d.switches.ray_basis for the state's nodes at
+        their current positions (the free unknowns u = T a); None with free kinematics. Kept on
+        the state."""
+        su = self.setup
+        if su.kinematics == "free":
+            return None
+        if "T" not in state.aux:
+            rd, zd = node_dofs(state.space)
+            state.aux["T"] = ray_basis(dof_positions(state.space), rd, zd, state.pattern.free, su.centre)
+        return state.aux["T"]
 
     def _fresh_state(self, space, velocity):
         su = self.setup
-        pat = self._pattern(space)
+        pat = self._pattern(space)                     # X0: the positions now
         Nu, Np = space.ub.N, space.pb.N
         nel, nq = space.r.shape
         v = velocity_dofs(space, velocity) if velocity is not None else np.zeros(Nu)
@@ -437,6 +540,9 @@ class Simulation:
             du0 = np.zeros(Nu)
         du0[~free[:Nu]] = 0.0
         x = np.concatenate([du0, state.p, [state.p1] if su.gas else []])
+        red = self._reduction(state)
+        if red is not None:                          # the predictor onto the rays (T T^T, T^T T = I)
+            x[free] = red[0] @ (red[0].T @ x[free])
         residuals, line_search = [], []
         lin_time = 0.0
         lin = self.linear
@@ -449,10 +555,10 @@ class Simulation:
                 break
             tl = _time.perf_counter()
             if fresh:
-                lin.factor(current.tangent())
+                lin.factor(_reduced(current.tangent(), red))
                 nfact += 1
             dx = np.zeros_like(x)
-            dx[free] = lin.solve(-current.R[free])
+            dx[free] = _solve_reduced(lin.solve, -current.R[free], red)
             lin_time += _time.perf_counter() - tl
             if not np.all(np.isfinite(dx)):
                 raise StepFailed(f"t = {state.t:.6g} s: the linear solve gave non-finite values")
@@ -576,7 +682,8 @@ class Simulation:
         pq = space.p_of(p)
         # a residual alone leaves out the derivatives, which cost nearly as much again: Newton
         # evaluates more than twice as many residuals as tangents (the tangent builds them)
-        m = return_map(state.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction, tangent=tangent)
+        kw = self._point_fields(state)
+        m = return_map(state.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction, tangent=tangent, **kw)
         Ps = piola(m["s"], g, derivatives=False)[0]
         Pp = piola(-pq * M_VEC[:, None, None], g, derivatives=False)[0]
         J, dJ = jacobian(g)
@@ -608,13 +715,17 @@ class Simulation:
                                              minlength=Nu)[fu])
                 + (np.linalg.norm(cm * np.bincount(ed.ravel(), weights=np.abs(inert).ravel(), minlength=Nu)[fu])
                    if su.dynamic else 0.0) + 1e-300)
-        res = (np.linalg.norm(R_u[fu]) / fref, abs(R_p.sum()) / space.volume(),
+        red = self._reduction(state)
+        # the force residual: of the free displacement dofs, or (radial kinematics) of the unknowns
+        # along the rays, T^T R (the reactions across the rays do no work)
+        force = np.linalg.norm(R_u[fu]) if red is None else np.linalg.norm((red[0].T @ R[free])[:red[1]])
+        res = (force / fref, abs(R_p.sum()) / space.volume(),
                np.abs(R_p).sum() / space.volume(), abs(R[-1]) if su.gas else 0.0)
 
         def build():
             # built after a residual alone, the return map runs again with its derivatives (the
             # stress it gives is the residual's: the same inputs)
-            mt = m if tangent else return_map(state.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction)
+            mt = m if tangent else return_map(state.s, g, pq, mat.shear_modulus, mat.cohesion, mat.friction, **kw)
             _, dPds, dPdg_s = piola(m["s"], g)
             dPdg_p = piola(-pq * M_VEC[:, None, None], g)[2]
             return self._tangent(state, dt, th, mt, dPds, dPdg_s, dPdg_p, dJ, W, dWcav, du, p1,
@@ -667,14 +778,15 @@ class Simulation:
         # surface of the carried pressure wherever the fit left it outside
         qt = tr.QuadratureTransfer(old.space.ub, space.ub, method="linear", locator=loc)
         s = np.array([qt(old.s[i]) for i in range(4)])
-        tau_y = np.maximum(su.material.cohesion + su.material.friction * space.p_of(p), 0.0)
+        tau_y = yield_limit(su.material.cohesion, su.material.friction, space.p_of(p),
+                            self._lithostatic_part(space, X0))[0]
         tau = np.sqrt(np.einsum("ieq,ieq->eq", s, s) / 2.0)
         s = s * np.where(tau > tau_y, tau_y / np.where(tau > 0, tau, 1.0), 1.0)
         gp = qt(old.gp)
         yielding = tr.transfer_quadrature_nearest(old.space.ub, space.ub, old.yielding.astype(float)) > 0.5
         # the state is built with this simulation's methods (they depend on the setup alone), then
         # a Simulation of the same setup goes on from it with a fresh linear solver and these counters
-        pat = self._pattern(space)
+        pat = self._pattern(space, X0)
         state = State(space=space, pattern=pat, t=old.t, v=v, a=np.zeros(space.ub.N), p=p, s=s, gp=gp,
                    yielding=yielding, X0=X0, p1=old.p1, V1_0=old.V1_0, work=dict(old.work), work0=old.work0)
         if su.gas:
@@ -708,7 +820,10 @@ class Simulation:
             parts += [np.zeros(nfd), np.zeros(nfd), [1.0]]
             rhs = np.concatenate([rhs, [0.0]])
         x = np.zeros(pat.N)
-        x[pat.free] = LinearSolver(self.setup.solver)(pat.matrix(parts), rhs[pat.free])
+        red = self._reduction(state)            # radial kinematics: the projection onto the rays' fields
+        lin = LinearSolver(self.setup.solver)
+        lin.factor(_reduced(pat.matrix(parts), red))
+        x[pat.free] = _solve_reduced(lin.solve, rhs[pat.free], red)
         return x[:Nu]
 
     def energies(self):
