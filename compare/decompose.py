@@ -224,6 +224,10 @@ def decomposition(entries, H, breakdown_label):
         prev = by_index.get(k - 1)
         if R0 and answered(e) and answered(prev):
             e["part_pp"] = 100.0 * (e["crater_radius"] - prev["crater_radius"]) / R0
+            same = ("crater_radius", "breakdown_time", "apex_velocity", "steps")
+            if e["model"] == prev["model"] == "fem2d" and all(e.get(q) == prev.get(q) for q in same):
+                e.setdefault("remark", f"the same run as link {k - 1} to the last digit (R+, breakdown time, "
+                                       "apex velocity, steps): this switch changes nothing for this scene")
         else:
             who = [f"link {j}" for j, x in ((k - 1, prev), (k, e)) if not answered(x)]
             if R0:
