@@ -218,6 +218,19 @@ def test_a_link_without_a_crater_is_a_defined_part(tmp_path, stand_in):
     assert "no crater (camouflet)" in (out / "decompose.md").read_text()
 
 
+def test_a_switch_that_changes_nothing_is_said(tmp_path, stand_in, monkeypatch):
+    """A link whose run is the previous one's to the last digit (initial = point-mass on a scene
+    without an initial velocity field): a part of 0 and a remark."""
+    monkeypatch.setitem(FACTORS, ("initial", "point-mass"), 1.0)
+    stand_in()
+    out = tmp_path / "d"
+    assert main(["decompose", "sand-404", "--cells", "40", "--out", str(out)]) == 0
+    es = json.loads((out / "decompose.json").read_text())["links"]
+    assert es[5]["part_pp"] == 0.0 and "changes nothing" in es[5]["remark"]
+    assert not any("changes nothing" in e.get("remark", "") for e in es[:5])
+    assert "5 (+ point-mass start): the same run as link 4" in (out / "decompose.md").read_text()
+
+
 def test_a_reference_without_a_crater_leaves_every_part_undefined(tmp_path, stand_in):
     stand_in(no_crater={("kinematics", "free"): None})
     out = tmp_path / "d"
