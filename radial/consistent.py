@@ -115,9 +115,9 @@ def _stresses(N, dt, mu, rho, c, k, p1, p2, M, cr, cs, r1c, r1n, r2n, Qh, Qn, Nl
             p = point_pressure(p1, rho, qd, Qi, inv_K, r1, inv_r1, rr, inv_r, rgc, nl, acc)              # (C6)
             if i < N:
                 if i == 0:
-                    t2 = cs.tau[0, q] * cs.tau[0, q]
+                    t2 = cs.taut[0, q] * cs.taut[0, q]
                 else:
-                    t2 = 0.5 * (cs.tau[i - 1, q] * cs.tau[i - 1, q] + cs.tau[i, q] * cs.tau[i, q])
+                    t2 = 0.5 * (cs.taut[i - 1, q] * cs.taut[i - 1, q] + cs.taut[i, q] * cs.taut[i, q])
                 s, y = normal_return(st, t2, c + k * p, k * (a_loc + 0.5 * SQRT6 * wq))                # (C7)
                 cs.sn[i, q] = s
                 cs.Yn[i, q] = y
@@ -143,7 +143,7 @@ def _stresses(N, dt, mu, rho, c, k, p1, p2, M, cr, cs, r1c, r1n, r2n, Qh, Qn, Nl
         acc = 0.0
         for q in range(nq):
             tt = cs.taut[j, q]
-            s2 = 0.5 * (cs.sn[j, q] * cs.sn[j, q] + cs.sn[j + 1, q] * cs.sn[j + 1, q])
+            s2 = 0.5 * (cs.snt[j, q] * cs.snt[j, q] + cs.snt[j + 1, q] * cs.snt[j + 1, q])
             Y = 0.5 * (cs.Yn[j, q] + cs.Yn[j + 1, q])
             b = yield_scale(math.sqrt(s2), tt, Y)
             s = b * tt

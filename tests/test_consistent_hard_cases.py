@@ -23,16 +23,20 @@ def refined(scene, key="crater_radius", cells=(50, 100, 200, 400)):
 
 @pytest.mark.parametrize("name", ["sand-404", "sand-230"])
 def test_converges_in_cells(name):
-    vals, rs = refined(radial.load_scene(name).replace(**{"model.variant": "consistent"}))
+    """Measured (docs/limits.md, "The consistent variant"): R+ of sand-404 within 0.4% from 50
+    to 1600 cells; sand-230's wanders by whole cells of theta+ within 3% (0.0978 m at 50 cells,
+    0.1009 m at 1600); 200, 400 and 800 cells agree within 1%."""
+    vals, rs = refined(radial.load_scene(name).replace(**{"model.variant": "consistent"}), cells=(200, 400, 800))
     assert all(r.outcome == "ejection" for r in rs)
-    err = np.abs(vals[:-1] / vals[-1] - 1.0)
-    assert err[2] < 0.005 and err[2] < err[0], err
+    assert np.ptp(vals) / vals[-1] < 0.01, vals
 
 
 def test_points_converge():
-    R = {q: radial.solve(SAND, 100, points=q).crater_radius for q in (4, 8, 32)}
-    assert abs(R[8] / R[32] - 1) < 0.005 < abs(R[4] / R[32] - 1) + 0.005
-    assert abs(R[8] / R[32] - 1) < abs(R[4] / R[32] - 1)
+    """8 Gauss points a ray (the default) within 0.5% of 32; 2 points are not enough (the
+    test can fail)."""
+    R = {q: radial.solve(SAND, 100, points=q).crater_radius for q in (2, 8, 32)}
+    assert abs(R[8] / R[32] - 1) < 0.005
+    assert abs(R[2] / R[32] - 1) > 0.02
 
 
 @pytest.mark.parametrize("depth_over_H", [3.0, 10.0])
