@@ -84,7 +84,7 @@ class Setup:
     centre: tuple | None = None              # (r, z) of the charge centre, the origin of the rays
     kinematics: str = "free"                 # "radial": every node's increment along its ray
     deviator: str = "full"                   # "ray-shear": only the tau_r_theta mode carries stress
-    cone: float | None = None                # theta0 (rad): nodes initially beyond it are held
+    cone: float | None = None                # theta0 (rad): the material initially beyond it is held
     overburden: bool = True                  # False: the yield pressure leaves out the lithostatic part
 
     def check(self):
@@ -337,7 +337,8 @@ class Simulation:
     # -- set-up ------------------------------------------------------------------------------
     def _pattern(self, space, X0=None):
         """The Pattern of a space: the held dofs (rollers, fixed boundaries, the pin, and with a
-        cone the nodes whose initial position X0, a dof vector, lies beyond it) and the loads."""
+        cone the elements whose initial centroid lies beyond it, from X0, the dof vector of the
+        initial positions: fem2d.switches.cone_dofs) and the loads."""
         su = self.setup
         names = list(su.pressures) + ([su.gas[0]] if su.gas else [])
         pieces = boundary_pieces(space, names)
@@ -347,9 +348,9 @@ class Simulation:
             zd = np.concatenate([ub.nodal_dofs[1], ub.facet_dofs[1]])
             d = ub.doflocs[:, zd]
             fixed.append(zd[[np.argmin((d[0] - su.pin_z[0]) ** 2 + (d[1] - su.pin_z[1]) ** 2)]])
+        vd = ub.nodal_dofs[:, space.mesh.t]                     # (2, 3, nel): the vertices' r, z dofs
         if su.cone is not None:
-            nd = ub.nodal_dofs[:, space.mesh.t]                 # (2, 3, nel): the vertices' r, z dofs
-            fixed.append(cone_dofs(dof_positions(space) if X0 is None else X0, space.edofs, nd, su.centre,
+            fixed.append(cone_dofs(dof_positions(space) if X0 is None else X0, space.edofs, vd, su.centre,
                                    su.cone))
         fixed = np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, int)
         if su.cone is not None:
@@ -358,7 +359,6 @@ class Simulation:
             # an element whose three vertices are all held (by the cone and the far circle, at the
             # corner of the ground) keeps only mid-side nodes free, too few for the three pressure
             # dofs on it (Taylor-Hood's corner condition): held whole, until there is none
-            vd = ub.nodal_dofs[:, space.mesh.t]
             while True:
                 corner = held[vd].all(axis=(0, 1)) & ~held[space.edofs].all(axis=0)
                 if not corner.any():
