@@ -11,6 +11,10 @@ benchmarks against known answers (python -m fem2d.verify).
     import fem2d
     r = fem2d.solve("sand-404", resolution="coarse")
     r.outcome, r.crater_radius, r.breakdown_time, r.volume_drift, r.dofs
+
+Switches towards the radial model, one assumption at a time (fem2d.switches, docs/fem2d.md):
+fem2d.solve(..., kinematics="radial", deviator="ray-shear", cone="scene", overburden=False,
+initial="point-mass"); r.switches records them.
 """
 from .presets import PRESETS
 

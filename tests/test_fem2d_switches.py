@@ -258,6 +258,15 @@ def test_radial_kinematics_does_not_lock():
     interpolated = 0.5 * SCHOONER["medium.density"] * float(np.sum((vq ** 2).sum(0) * space.w))
     assert ke["radial"] / ke["free"] > 0.98
     assert 0.9 < ke["radial"] / interpolated < 1.0
+    # without a cone, the field above the ground corner (82.8 deg) as interpolated (below it the
+    # discrete projection leaks, docs/fem2d.md)
+    st = dome.DomeRun(SCHOONER, "coarse", progress=False, kinematics="radial").sim.state
+    sp_, H = st.space, SCHOONER["charge.depth"]
+    up = np.degrees(np.arctan2(sp_.r, sp_.z + H)) < 82.8
+    vq = sp_.vec_of(st.v)
+    vi = sp_.vec_of(velocity_dofs(sp_, dome.initial_velocity(SCHOONER, 8 * H)))
+    assert float(np.sum(((vq ** 2).sum(0) * sp_.w)[up])) == pytest.approx(float(np.sum(((vi ** 2).sum(0) * sp_.w)[up])),
+                                                                          rel=0.01)
 
 
 # ------------------------------------------------------------------------------ overburden, cone
