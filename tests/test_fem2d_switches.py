@@ -439,13 +439,17 @@ def check_chain_link(f, kw, scene):
         assert np.max(np.abs(across)) < 1e-12 * np.max(np.abs(v))
     if want["cone"] is not None:
         # the material well beyond theta0 (10 deg) is at rest, and where it started to the
-        # remeshes' carrying of the initial positions X0 (fem2d.remesh places the new boundary
-        # nodes on the old curves, a little outside the old mesh: their X0 is extrapolated; up to
-        # 4e-3 H at the held cavity wall after the five remeshes of the sand chain, 5e-5 H inside)
+        # remeshes' carrying of the initial positions X0: fem2d.remesh places the new cavity wall
+        # on the old curve and moves its mid-nodes to keep the volume, and X0 is interpolated (at
+        # new boundary nodes a little outside the old mesh, extrapolated). Measured after the
+        # chain: at the held cavity wall 4e-3 H (sand XCOARSE, 5 remeshes), 1.2e-2 H (sand
+        # coarse, 20), 5.6e-3 H (Schooner coarse, 31); inside 5e-5 H, 2.8e-3 H, 1.4e-3 H
         X0 = np.array([fr["X0"][rd], fr["X0"][zd]])
         far = np.degrees(np.arctan2(np.abs(X0[0]), X0[1] + H)) > want["cone"] + 10.0
         assert far.sum() > 10 and np.all(v[:, far] == 0.0)
-        assert np.max(np.abs(X[:, far] - X0[:, far])) < 1e-2 * H
+        wall = far & (np.hypot(X0[0], X0[1] + H) < 1.5 * scene["charge.cavity_radius"])
+        moved = np.hypot(*(X - X0)) / H
+        assert np.max(moved[wall]) < 2e-2 and np.max(moved[far & ~wall]) < 5e-3
 
 
 # the fast chain: sand-404 on XCOARSE to a breakdown at a rise of H/4 (about 15 s for the five
