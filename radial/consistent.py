@@ -32,11 +32,11 @@ from numba import njit
 
 from .equations import (SQRT6, adiabat, consistent_wave_speed2, convective_factor, field_inertia,
                         inviscid_acceleration, normal_rate, normal_return, point_pressure, ray_force, shear_rate,
-                        sum_squares, surface_speed, yield_scale)
-from .kernel import (W_F, W_TAULIM, W_WINV, BREAKDOWN, F_DPLAST, F_DTFREE, F_FLOOR, F_MINDT2, F_P1, F_T, F_V1, F_WTAU, FAILED,
-                     FLOOR, FAST, H_DT, I_HROW, I_HSTRIDE, I_KRISE, I_KTIME, I_NHELD, I_PARITY, I_STARTED,
-                     I_STATUS, I_STEPS, N_HIST, RUNNING, STEP_LIMIT, STOPPED, TIMEOUT, W_ACC, W_HELD, W_QH,
-                     W_R1H, W_R2H, W_VH, _history_row, _interp_state)
+                        sum_squares, yield_scale)
+from .kernel import (FAILED, FAST, FLOOR, F_FLOOR, H_DT, I_PARITY, I_STARTED, RUNNING, W_ACC, W_F,
+                     W_HELD, W_QH, W_R1H, W_R2H, W_TAULIM, W_VH, W_WINV, _history_row,
+                     _interp_state, _load, _outputs_and_end, _save_and_end, _store_start,
+                     _thin_history)
 
 __all__ = ["ConsRays", "ConsState", "NQ", "run_dome_consistent"]
 
@@ -188,8 +188,7 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
     rho, mu, c, k, H = par.rho, par.mu, par.c, par.k, par.H
     rise_break, t_max, max_steps, cfl, motion = par.rise_break, par.t_max, par.max_steps, par.cfl, par.motion
     has_tau, has_g, want_hist = par.has_tau, par.has_g, par.want_hist
-    rise_levels, rise_out, rise_time, time_levels = outs.rise_levels, outs.rise_out, outs.rise_time, outs.time_levels
-    time_out, hist, final, scal = outs.time_out, outs.hist, outs.final, outs.scal
+    time_levels, time_out, hist = outs.time_levels, outs.time_out, outs.hist
     r1s, r2s, vs, taus, work, fs, ist = state.r1s, state.r2s, state.vs, state.taus, state.work, state.fs, state.ist
     n = r1s.shape[1]
     N = n - 1
@@ -208,9 +207,7 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
         held[i] = held_f[i] != 0.0
     two_pi_3 = 2.0 * math.pi / 3.0
     half_pi_rho = math.pi * rho
-    nrise = rise_levels.shape[0]
     ntime = time_levels.shape[0]
-    hcap = hist.shape[0]
     lim_d = motion * H
     if ist[I_STARTED] == 0:
         for i in range(n):
@@ -247,22 +244,7 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
             _history_row(hist, 0, 0.0, 0.0, H, p1_0, V1_0, r1s[0], r2s[0], vs[0], M, wm, dc, gcos, 0.0, 0.0,
                          0.0, 0.0, half_pi_rho, has_g)
             hrow = 1
-        fs[F_P1] = p1_0
-        fs[F_V1] = V1_0
-        fs[F_T] = 0.0
-        fs[F_WTAU] = 0.0
-        fs[F_DPLAST] = 0.0
-        fs[F_MINDT2] = min_dt2
-        fs[F_DTFREE] = par.dt_first
-        ist[I_STARTED] = 1
-        ist[I_STATUS] = RUNNING
-        ist[I_STEPS] = 0
-        ist[I_KRISE] = 0
-        ist[I_KTIME] = ktime
-        ist[I_HROW] = hrow
-        ist[I_HSTRIDE] = 1
-        ist[I_NHELD] = 0
-        ist[I_PARITY] = 0
+        _store_start(fs, ist, p1_0, V1_0, min_dt2, par.dt_first, ktime, hrow)
     par_ = ist[I_PARITY]
     r1c = r1s[par_]
     r2c = r2s[par_]
@@ -272,21 +254,8 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
     r2n = r2s[1 - par_]
     vn = vs[1 - par_]
     tn = taus[1 - par_]
-    p1 = fs[F_P1]
-    V1 = fs[F_V1]
-    t = fs[F_T]
-    wtau = fs[F_WTAU]
-    dplast = fs[F_DPLAST]
-    min_dt2 = fs[F_MINDT2]
-    dt_free = fs[F_DTFREE]
-    r1_floor = fs[F_FLOOR]
-    status = ist[I_STATUS]
-    steps = ist[I_STEPS]
-    krise = ist[I_KRISE]
-    ktime = ist[I_KTIME]
-    hrow = ist[I_HROW]
-    hstride = ist[I_HSTRIDE]
-    n_held_steps = ist[I_NHELD]
+    (p1, V1, t, wtau, dplast, min_dt2, dt_free, r1_floor), (status, steps, krise, ktime, hrow, hstride, n_held_steps,
+                                                           _) = _load(fs, ist)
     eel = 0.0
     pfrac = 0.0
     stop_at = steps + budget
@@ -421,46 +390,11 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
         p1 = p1n
         V1 = V1n
         # --- outputs, breakdown, stop (as radial.kernel.run_dome) ------------------------------
-        rise_c = r2c[0] - H
-        rise_n = r2n[0] - H
-        while krise < nrise and rise_n >= rise_levels[krise] and rise_n > rise_c:
-            s = (rise_levels[krise] - rise_c) / (rise_n - rise_c)
-            s = min(max(s, 0.0), 1.0)
-            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, rise_out[krise])
-            rise_time[krise] = t_old + s * dt
-            krise += 1
-        if hit_time:
-            _interp_state(1.0, r1c, r2c, vc, tc, r1n, r2n, vn, tn, time_out[ktime])
-            ktime += 1
-        v_apex_c = surface_speed(r2c[0], sum_squares(r1c[0], r2c[0]), vc[0])
-        v_apex_n = surface_speed(r2n[0], sum_squares(r1n[0], r2n[0]), vn[0])
-        if rise_n >= rise_break:
-            s = (rise_break - rise_c) / (rise_n - rise_c) if rise_n > rise_c else 1.0
-            s = min(max(s, 0.0), 1.0)
-            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, final)
-            t = t_old + s * dt
-            p1 = p1_old + s * (p1n - p1_old)
-            V1 = V1_old + s * (V1n - V1_old)
-            status = BREAKDOWN
-        elif v_apex_n <= 0.0:
-            s = v_apex_c / (v_apex_c - v_apex_n) if v_apex_c > v_apex_n else 1.0
-            s = min(max(s, 0.0), 1.0)
-            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, final)
-            t = t_old + s * dt
-            p1 = p1_old + s * (p1n - p1_old)
-            V1 = V1_old + s * (V1n - V1_old)
-            status = STOPPED
-        elif t >= t_max:
-            status = TIMEOUT
-        elif steps >= max_steps:
-            status = STEP_LIMIT
+        status, krise, ktime, t, p1, V1 = _outputs_and_end(
+            r1c, r2c, vc, tc, r1n, r2n, vn, tn, H, t_old, dt, p1_old, p1n, V1_old, V1n, krise, ktime, hit_time,
+            steps, outs, rise_break, t_max, max_steps)
         if want_hist:
-            if hrow >= hcap:
-                for qq in range(hcap // 2):
-                    for col in range(N_HIST):
-                        hist[qq, col] = hist[2 * qq, col]
-                hrow = hcap // 2
-                hstride *= 2
+            hrow, hstride = _thin_history(hist, hrow, hstride)
             if steps % hstride == 0 or status != RUNNING:
                 # the energies are those of the step's end (not interpolated to breakdown)
                 _history_row(hist, hrow, t_old + dt, dt, H, p1n, V1n, r1n, r2n, vn, M, wm, dc, gcos, wtau,
@@ -474,35 +408,5 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
         par_ = 1 - par_
         est = dt * lim_d / dmax if dmax > 0.0 else 1e300
         dt_free = min(est, 1.25 * dt_free)
-    ist[I_PARITY] = par_
-    fs[F_P1] = p1
-    fs[F_V1] = V1
-    fs[F_T] = t
-    fs[F_WTAU] = wtau
-    fs[F_DPLAST] = dplast
-    fs[F_MINDT2] = min_dt2
-    fs[F_DTFREE] = dt_free
-    ist[I_STATUS] = status
-    ist[I_STEPS] = steps
-    ist[I_KRISE] = krise
-    ist[I_KTIME] = ktime
-    ist[I_HROW] = hrow
-    ist[I_HSTRIDE] = hstride
-    ist[I_NHELD] = n_held_steps
-    for i in range(n):
-        held_f[i] = 1.0 if held[i] else 0.0
-    if status == RUNNING:
-        return status
-    if status == TIMEOUT or status == STEP_LIMIT or status == FAILED:
-        _interp_state(0.0, r1c, r2c, vc, tc, r1c, r2c, vc, tc, final)
-    S0 = sum_squares(final[0, 0], final[1, 0])
-    scal[0] = t
-    scal[1] = p1
-    scal[2] = V1
-    scal[3] = final[1, 0] - H
-    scal[4] = surface_speed(final[1, 0], S0, final[2, 0])
-    scal[5] = steps
-    scal[6] = hrow
-    scal[7] = krise
-    scal[8] = n_held_steps
-    return status
+    return _save_and_end(state, outs, held, par_, p1, V1, t, wtau, dplast, min_dt2, dt_free, status, steps, krise,
+                         ktime, hrow, hstride, n_held_steps, H, r1c, r2c, vc, tc)

@@ -280,11 +280,146 @@ def _kick(N, dt, p1n, p2, r1n, r2n, inv_rho_M, F, ftau, gcos, vh, acc, vn, atau,
         vn[i] = vh[i] + 0.5 * dt * ai
 
 
+@njit(cache=True, error_model="numpy")
+def _outputs_and_end(r1c, r2c, vc, tc, r1n, r2n, vn, tn, H, t_old, dt, p1_old, p1n, V1_old, V1n, krise, ktime,
+                     hit_time, steps, outs, rise_break, t_max, max_steps):
+    """After a step (of either radial variant): the states at the apex rises and output times
+    passed in it (interpolated), then the end of the dome stage: breakdown at the breakdown rise,
+    a stop when the apex velocity changes sign (both interpolated within the step), t_max or
+    max_steps. Returns (status, krise, ktime, t, p1, V1)."""
+    rise_levels, rise_out, rise_time, time_out, final = (outs.rise_levels, outs.rise_out, outs.rise_time,
+                                                         outs.time_out, outs.final)
+    nrise = rise_levels.shape[0]
+    t = t_old + dt
+    p1 = p1n
+    V1 = V1n
+    status = RUNNING
+    rise_c = r2c[0] - H
+    rise_n = r2n[0] - H
+    while krise < nrise and rise_n >= rise_levels[krise] and rise_n > rise_c:
+        s = (rise_levels[krise] - rise_c) / (rise_n - rise_c)
+        s = min(max(s, 0.0), 1.0)
+        _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, rise_out[krise])
+        rise_time[krise] = t_old + s * dt
+        krise += 1
+    if hit_time:
+        _interp_state(1.0, r1c, r2c, vc, tc, r1n, r2n, vn, tn, time_out[ktime])
+        ktime += 1
+    v_apex_c = surface_speed(r2c[0], sum_squares(r1c[0], r2c[0]), vc[0])
+    v_apex_n = surface_speed(r2n[0], sum_squares(r1n[0], r2n[0]), vn[0])
+    if rise_n >= rise_break:
+        s = (rise_break - rise_c) / (rise_n - rise_c) if rise_n > rise_c else 1.0
+        s = min(max(s, 0.0), 1.0)
+        _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, final)
+        t = t_old + s * dt
+        p1 = p1_old + s * (p1n - p1_old)
+        V1 = V1_old + s * (V1n - V1_old)
+        status = BREAKDOWN
+    elif v_apex_n <= 0.0:
+        s = v_apex_c / (v_apex_c - v_apex_n) if v_apex_c > v_apex_n else 1.0
+        s = min(max(s, 0.0), 1.0)
+        _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, final)
+        t = t_old + s * dt
+        p1 = p1_old + s * (p1n - p1_old)
+        V1 = V1_old + s * (V1n - V1_old)
+        status = STOPPED
+    elif t >= t_max:
+        status = TIMEOUT
+    elif steps >= max_steps:
+        status = STEP_LIMIT
+    return status, krise, ktime, t, p1, V1
+
+
+@njit(cache=True, error_model="numpy")
+def _thin_history(hist, hrow, hstride):
+    """A full history buffer keeps every other row and records half as often from then on."""
+    hcap = hist.shape[0]
+    if hrow >= hcap:
+        for q in range(hcap // 2):
+            for col in range(N_HIST):
+                hist[q, col] = hist[2 * q, col]
+        hrow = hcap // 2
+        hstride *= 2
+    return hrow, hstride
+
+
+@njit(cache=True, error_model="numpy")
+def _save_and_end(state, outs, held, par, p1, V1, t, wtau, dplast, min_dt2, dt_free, status, steps, krise, ktime,
+                  hrow, hstride, n_held_steps, H, r1c, r2c, vc, tc):
+    """Keep the persistent scalars between calls (State.fs, State.ist); at the end of the dome
+    stage, the last good state into final (a failed step was not taken into the current
+    buffers) and the scalars of End into scal. Returns the status."""
+    fs, ist, final, scal = state.fs, state.ist, outs.final, outs.scal
+    held_f = state.work[W_HELD]
+    ist[I_PARITY] = par
+    fs[F_P1] = p1
+    fs[F_V1] = V1
+    fs[F_T] = t
+    fs[F_WTAU] = wtau
+    fs[F_DPLAST] = dplast
+    fs[F_MINDT2] = min_dt2
+    fs[F_DTFREE] = dt_free
+    ist[I_STATUS] = status
+    ist[I_STEPS] = steps
+    ist[I_KRISE] = krise
+    ist[I_KTIME] = ktime
+    ist[I_HROW] = hrow
+    ist[I_HSTRIDE] = hstride
+    ist[I_NHELD] = n_held_steps
+    for i in range(held.shape[0]):
+        held_f[i] = 1.0 if held[i] else 0.0
+    if status == RUNNING:
+        return status
+    if status == TIMEOUT or status == STEP_LIMIT or status == FAILED:
+        _interp_state(0.0, r1c, r2c, vc, tc, r1c, r2c, vc, tc, final)
+    S0 = sum_squares(final[0, 0], final[1, 0])
+    scal[0] = t
+    scal[1] = p1
+    scal[2] = V1
+    scal[3] = final[1, 0] - H
+    scal[4] = surface_speed(final[1, 0], S0, final[2, 0])
+    scal[5] = steps
+    scal[6] = hrow
+    scal[7] = krise
+    scal[8] = n_held_steps
+    return status
+
+
 # the persistent scalars of run_dome between calls (fs: floats, ist: integers)
 F_P1, F_V1, F_T, F_WTAU, F_DPLAST, F_MINDT2, F_DTFREE, F_FLOOR = range(8)
 N_FS = 8
 I_STARTED, I_STATUS, I_STEPS, I_KRISE, I_KTIME, I_HROW, I_HSTRIDE, I_NHELD, I_PARITY = range(9)
 N_IST = 9
+
+
+@njit(cache=True, error_model="numpy")
+def _store_start(fs, ist, p1, V1, min_dt2, dt_first, ktime, hrow):
+    """The persistent scalars at t = 0 (State.fs, State.ist)."""
+    fs[F_P1] = p1
+    fs[F_V1] = V1
+    fs[F_T] = 0.0
+    fs[F_WTAU] = 0.0
+    fs[F_DPLAST] = 0.0
+    fs[F_MINDT2] = min_dt2
+    fs[F_DTFREE] = dt_first     # the step the motion limit allows
+    ist[I_STARTED] = 1
+    ist[I_STATUS] = RUNNING
+    ist[I_STEPS] = 0
+    ist[I_KRISE] = 0
+    ist[I_KTIME] = ktime
+    ist[I_HROW] = hrow
+    ist[I_HSTRIDE] = 1
+    ist[I_NHELD] = 0
+    ist[I_PARITY] = 0
+
+
+@njit(cache=True, error_model="numpy")
+def _load(fs, ist):
+    """The persistent scalars of the last call: (p1, V1, t, wtau, dplast, min_dt2, dt_free, r1_floor),
+    (status, steps, krise, ktime, hrow, hstride, held steps, parity)."""
+    return ((fs[F_P1], fs[F_V1], fs[F_T], fs[F_WTAU], fs[F_DPLAST], fs[F_MINDT2], fs[F_DTFREE], fs[F_FLOOR]),
+            (ist[I_STATUS], ist[I_STEPS], ist[I_KRISE], ist[I_KTIME], ist[I_HROW], ist[I_HSTRIDE], ist[I_NHELD],
+             ist[I_PARITY]))
 # the per-node work arrays of run_dome (rows of `work`, (N_WORK, N+2))
 (W_VH, W_QH, W_R1H, W_R2H, W_ACC, W_F, W_TAULIM, W_ATAU_OLD, W_ATAU_NEW, W_WINV, W_VFAC,
  W_HELD) = range(12)
@@ -332,8 +467,7 @@ def run_dome(rays, par, outs, state, budget):
     rise_break, t_max, max_steps, cfl, motion = par.rise_break, par.t_max, par.max_steps, par.cfl, par.motion
     dt_first, visc, hyper, has_tau, has_g, want_hist = (par.dt_first, par.visc, par.hyper, par.has_tau, par.has_g,
                                                         par.want_hist)
-    rise_levels, rise_out, rise_time, time_levels = outs.rise_levels, outs.rise_out, outs.rise_time, outs.time_levels
-    time_out, hist, final, scal = outs.time_out, outs.hist, outs.final, outs.scal
+    time_levels, time_out, hist, final = outs.time_levels, outs.time_out, outs.hist, outs.final
     r1s, r2s, vs, taus, work, fs, ist = state.r1s, state.r2s, state.vs, state.taus, state.work, state.fs, state.ist
     n = r1s.shape[1]
     N = n - 1
@@ -356,9 +490,7 @@ def run_dome(rays, par, outs, state, budget):
         held[i] = held_f[i] != 0.0
     two_pi_3 = 2.0 * math.pi / 3.0
     half_pi_rho = math.pi * rho
-    nrise = rise_levels.shape[0]
     ntime = time_levels.shape[0]
-    hcap = hist.shape[0]
     lim_d = motion * H
     if ist[I_STARTED] == 0:
         # --- the state at t = 0 ---------------------------------------------------------------
@@ -402,22 +534,7 @@ def run_dome(rays, par, outs, state, budget):
             _history_row(hist, 0, 0.0, 0.0, H, p1, V1_0, r1s[0], r2s[0], vs[0], M, wm, dc, gcos, 0.0, 0.0,
                          eel, pfrac, half_pi_rho, has_g)
             hrow = 1
-        fs[F_P1] = p1
-        fs[F_V1] = V1_0
-        fs[F_T] = 0.0
-        fs[F_WTAU] = 0.0
-        fs[F_DPLAST] = 0.0
-        fs[F_MINDT2] = min_dt2
-        fs[F_DTFREE] = dt_first     # the step the motion limit allows
-        ist[I_STARTED] = 1
-        ist[I_STATUS] = RUNNING
-        ist[I_STEPS] = 0
-        ist[I_KRISE] = 0
-        ist[I_KTIME] = ktime
-        ist[I_HROW] = hrow
-        ist[I_HSTRIDE] = 1
-        ist[I_NHELD] = 0
-        ist[I_PARITY] = 0
+        _store_start(fs, ist, p1, V1_0, min_dt2, dt_first, ktime, hrow)
     # --- the persistent state -------------------------------------------------------------
     par = ist[I_PARITY]
     r1c = r1s[par]
@@ -428,21 +545,8 @@ def run_dome(rays, par, outs, state, budget):
     r2n = r2s[1 - par]
     vn = vs[1 - par]
     tn = taus[1 - par]
-    p1 = fs[F_P1]
-    V1 = fs[F_V1]
-    t = fs[F_T]
-    wtau = fs[F_WTAU]
-    dplast = fs[F_DPLAST]
-    min_dt2 = fs[F_MINDT2]
-    dt_free = fs[F_DTFREE]
-    r1_floor = fs[F_FLOOR]
-    status = ist[I_STATUS]
-    steps = ist[I_STEPS]
-    krise = ist[I_KRISE]
-    ktime = ist[I_KTIME]
-    hrow = ist[I_HROW]
-    hstride = ist[I_HSTRIDE]
-    n_held_steps = ist[I_NHELD]
+    (p1, V1, t, wtau, dplast, min_dt2, dt_free, r1_floor), (status, steps, krise, ktime, hrow, hstride, n_held_steps,
+                                                           _) = _load(fs, ist)
     stop_at = steps + budget
     while status == RUNNING and steps < stop_at:
         # --- the time step ----------------------------------------------------------
@@ -511,46 +615,11 @@ def run_dome(rays, par, outs, state, budget):
         p1 = p1n
         V1 = V1n
         # --- outputs, breakdown, stop ------------------------------------------------------
-        rise_c = r2c[0] - H
-        rise_n = r2n[0] - H
-        while krise < nrise and rise_n >= rise_levels[krise] and rise_n > rise_c:
-            s = (rise_levels[krise] - rise_c) / (rise_n - rise_c)
-            s = min(max(s, 0.0), 1.0)
-            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, rise_out[krise])
-            rise_time[krise] = t_old + s * dt
-            krise += 1
-        if hit_time:
-            _interp_state(1.0, r1c, r2c, vc, tc, r1n, r2n, vn, tn, time_out[ktime])
-            ktime += 1
-        v_apex_c = surface_speed(r2c[0], sum_squares(r1c[0], r2c[0]), vc[0])
-        v_apex_n = surface_speed(r2n[0], sum_squares(r1n[0], r2n[0]), vn[0])
-        if rise_n >= rise_break:
-            s = (rise_break - rise_c) / (rise_n - rise_c) if rise_n > rise_c else 1.0
-            s = min(max(s, 0.0), 1.0)
-            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, final)
-            t = t_old + s * dt
-            p1 = p1_old + s * (p1n - p1_old)
-            V1 = V1_old + s * (V1n - V1_old)
-            status = BREAKDOWN
-        elif v_apex_n <= 0.0:
-            s = v_apex_c / (v_apex_c - v_apex_n) if v_apex_c > v_apex_n else 1.0
-            s = min(max(s, 0.0), 1.0)
-            _interp_state(s, r1c, r2c, vc, tc, r1n, r2n, vn, tn, final)
-            t = t_old + s * dt
-            p1 = p1_old + s * (p1n - p1_old)
-            V1 = V1_old + s * (V1n - V1_old)
-            status = STOPPED
-        elif t >= t_max:
-            status = TIMEOUT
-        elif steps >= max_steps:
-            status = STEP_LIMIT
+        status, krise, ktime, t, p1, V1 = _outputs_and_end(
+            r1c, r2c, vc, tc, r1n, r2n, vn, tn, H, t_old, dt, p1_old, p1n, V1_old, V1n, krise, ktime, hit_time,
+            steps, outs, rise_break, t_max, max_steps)
         if want_hist:
-            if hrow >= hcap:        # keep every other row and record half as often
-                for q in range(hcap // 2):
-                    for col in range(N_HIST):
-                        hist[q, col] = hist[2 * q, col]
-                hrow = hcap // 2
-                hstride *= 2
+            hrow, hstride = _thin_history(hist, hrow, hstride)
             if steps % hstride == 0 or status != RUNNING:
                 if status == BREAKDOWN or status == STOPPED:
                     eel, pfrac = _shear_state(final[3], taulim, vol_half, mu)
@@ -569,36 +638,5 @@ def run_dome(rays, par, outs, state, budget):
         # --- the next step: the cavity wall moves at most `motion` * H -------------------
         est = dt * lim_d / dmax if dmax > 0.0 else 1e300
         dt_free = min(est, 1.25 * dt_free)
-    ist[I_PARITY] = par
-    fs[F_P1] = p1
-    fs[F_V1] = V1
-    fs[F_T] = t
-    fs[F_WTAU] = wtau
-    fs[F_DPLAST] = dplast
-    fs[F_MINDT2] = min_dt2
-    fs[F_DTFREE] = dt_free
-    ist[I_STATUS] = status
-    ist[I_STEPS] = steps
-    ist[I_KRISE] = krise
-    ist[I_KTIME] = ktime
-    ist[I_HROW] = hrow
-    ist[I_HSTRIDE] = hstride
-    ist[I_NHELD] = n_held_steps
-    for i in range(n):
-        held_f[i] = 1.0 if held[i] else 0.0
-    if status == RUNNING:
-        return status
-    if status == TIMEOUT or status == STEP_LIMIT or status == FAILED:
-        # the last good state (a failed step was not taken into the current buffers)
-        _interp_state(0.0, r1c, r2c, vc, tc, r1c, r2c, vc, tc, final)
-    S0 = sum_squares(final[0, 0], final[1, 0])
-    scal[0] = t
-    scal[1] = p1
-    scal[2] = V1
-    scal[3] = final[1, 0] - H
-    scal[4] = surface_speed(final[1, 0], S0, final[2, 0])
-    scal[5] = steps
-    scal[6] = hrow
-    scal[7] = krise
-    scal[8] = n_held_steps
-    return status
+    return _save_and_end(state, outs, held, par, p1, V1, t, wtau, dplast, min_dt2, dt_free, status, steps, krise,
+                         ktime, hrow, hstride, n_held_steps, H, r1c, r2c, vc, tc)
