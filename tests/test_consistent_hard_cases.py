@@ -1,7 +1,6 @@
 """The hard-case suite of tests/test_hard_cases.py (docs/limits.md) for the consistent radial
 variant: an outcome word and finite numbers in every case, the known limits, refinement that
 converges, and the same bad-input behaviour."""
-import math
 import subprocess
 import sys
 
@@ -11,7 +10,7 @@ import pytest
 
 import radial
 from radial.scene import SceneError
-from test_hard_cases import A, P1, finite
+from test_hard_cases import DRAWS, P1, drawn_scene, finite
 
 SAND = radial.load_scene("sand-404").replace(**{"model.variant": "consistent"})
 
@@ -85,24 +84,9 @@ def test_a_bad_variant_is_refused_with_the_key_and_the_choices(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-st = hypothesis.strategies
-
-
-def _log(lo, hi):
-    return st.floats(math.log10(lo), math.log10(hi)).map(lambda x: 10.0 ** x)
-
-
 @hypothesis.settings(max_examples=40, deadline=None, derandomize=True,
                      suppress_health_check=list(hypothesis.HealthCheck))
-@hypothesis.given(depth=st.floats(1.05, 20.0), density=_log(500.0, 5000.0), mu=_log(1e3, 1e11),
-                  cohesion=st.one_of(st.just(0.0), _log(1.0, 1e8)), friction=st.floats(0.0, 1.5),
-                  ratio=st.one_of(st.just(math.inf), _log(1.0, 1e6)), gamma=st.floats(1.05, 5.0 / 3.0),
-                  gravity=st.floats(0.0, 20.0), theta=st.floats(30.0, 89.99), rise=st.floats(0.05, 2.0))
-def test_every_draw_ends_with_a_word_and_finite_numbers(depth, density, mu, cohesion, friction, ratio, gamma,
-                                                        gravity, theta, rise):
-    s = SAND.replace(**{"charge.depth": depth * A, "medium.density": density, "medium.shear_modulus": mu,
-                        "medium.cohesion": cohesion, "medium.friction": friction,
-                        "ambient.pressure": P1 / ratio, "charge.gamma": gamma, "ambient.gravity": gravity,
-                        "model.theta_max_deg": theta, "model.breakdown_rise": rise})
-    r = finite(radial.solve(s, 40, max_steps=50_000))
+@hypothesis.given(**DRAWS)
+def test_every_draw_ends_with_a_word_and_finite_numbers(**draw):
+    r = finite(radial.solve(drawn_scene(SAND, **draw), 40, max_steps=50_000))
     assert r.steps <= 50_000
