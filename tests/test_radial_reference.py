@@ -26,9 +26,13 @@ def test_radial_answers_unchanged(key):
     want = (REF if variant == "paper" else CONS)["scenes"][key]
     r = radial.solve(radial.load_scene(name).replace(**{"model.variant": variant}), int(cells), history=True)
     assert r.outcome == want["outcome"] and r.steps == want["steps"]
+    # a camouflet's apex velocity is the zero crossing interpolated within a step: round-off of
+    # the run's velocity scale, so its absolute tolerance is 1e-12 of the largest apex velocity
+    vscale = float(np.max(np.abs(want["history"]["apex_velocity"])))
     for k in ("crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity"):
         # the same machine gives the same bits; 1e-12 leaves room for another CPU's rounding only
-        assert getattr(r, k) == pytest.approx(want[k], rel=1e-12, abs=1e-300), k
+        tol = 1e-12 * vscale if k == "apex_velocity" else 1e-300
+        assert getattr(r, k) == pytest.approx(want[k], rel=1e-12, abs=tol), k
     h = r.history
     assert len(h["time"]) == want["history_rows"]
     rows = want["sample_rows"]
