@@ -112,13 +112,21 @@ def main():
         print(f"| {r['scene']} | {r['H']:g} | {r['k']:g} | {fr:.4g} ({r['fem2d_outcome']}) | "
               f"{r['paper']:.4g} ({r['paper'] / fr - 1:+.1%}) | {r['consistent']:.4g} ({r['consistent'] / fr - 1:+.1%}) | "
               f"{r['paper_profile']:.3f}, {r['consistent_profile']:.3f} |")
+    print("\nPer variant, over the variants where fem2d ejects (n): how many the variant ejects too, the")
+    print("largest and mean |R+ / R+_fem2d - 1| over those both eject, the dome profile difference at H/3;")
+    print("and over the variants where fem2d ends otherwise (camouflet, failed): how many the variant ejects.")
     for v in ("paper", "consistent"):
         for b in list(MAP) + [None]:
-            sel = [r for r in rows if (b is None or r["scene"] == b) and r["fem2d"]]
-            e = np.array([abs(r[v] / r["fem2d"] - 1) for r in sel])
-            pd = np.array([r[v + "_profile"] for r in sel])
-            print(f"{v:10s} {b or 'all':9s} max |R+/R+fem - 1| {e.max():.1%}  mean {e.mean():.1%}   "
-                  f"profile diff/H max {np.nanmax(pd):.3f} mean {np.nanmean(pd):.3f}")
+            sel = [r for r in rows if (b is None or r["scene"] == b)]
+            ej = [r for r in sel if r["fem2d_outcome"] == "ejection"]
+            both = [r for r in ej if r[v + "_outcome"] == "ejection"]
+            e = np.array([abs(r[v] / r["fem2d"] - 1) for r in both])
+            pd = np.array([r[v + "_profile"] for r in both])
+            other = [r for r in sel if r["fem2d_outcome"] != "ejection"]
+            print(f"{v:10s} {b or 'all':9s} fem2d ejects {len(ej)}: the variant too in {len(both)}; "
+                  f"max {e.max():.1%}, mean {e.mean():.1%}; profile diff/H max {np.nanmax(pd):.3f}, mean "
+                  f"{np.nanmean(pd):.3f} | fem2d does not eject {len(other)}: the variant ejects in "
+                  f"{sum(r[v + '_outcome'] == 'ejection' for r in other)}")
 
 
 if __name__ == "__main__":
