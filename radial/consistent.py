@@ -111,6 +111,7 @@ def _stresses(N, dt, mu, rho, c, k, p1, p2, M, cr, cs, r1c, r1n, r2n, Qh, Qn, Nl
             inv3n = inv_r * inv_r * inv_r
             s0 = cs.sn[i, q]
             st = s0 + dt * normal_rate(mu, Qh[i], cr.rinit3[i, q] + dmid)                         # (C4)
+            cs.snt[i, q] = st          # the half nodes' returns take it as their partner
             wq = cr.W[i, q] * inv3n                    # int dr / r over the point's cell
             p = point_pressure(p1, rho, qd, Qi, inv_K, r1, inv_r1, rr, inv_r, rgc, nl, acc)              # (C6)
             if i < N:

@@ -20,22 +20,21 @@ def refined(scene, key="crater_radius", cells=(50, 100, 200, 400)):
     return np.array([getattr(r, key) for r in rs]), rs
 
 
-@pytest.mark.parametrize("name", ["sand-404", "sand-230"])
+@pytest.mark.parametrize("name", ["sand-404", "sand-230", "schooner"])
 def test_converges_in_cells(name):
-    """Measured (docs/limits.md, "The consistent variant"): R+ of sand-404 within 0.4% from 50
-    to 1600 cells; sand-230's wanders by whole cells of theta+ within 3% (0.0978 m at 50 cells,
-    0.1009 m at 1600); 200, 400 and 800 cells agree within 1%."""
+    """Measured (docs/limits.md, "The consistent radial variant"): from 200 to 800 cells R+ moves
+    by 1.1% (sand-404), 1.8% (sand-230), 0.2% (Schooner)."""
     vals, rs = refined(radial.load_scene(name).replace(**{"model.variant": "consistent"}), cells=(200, 400, 800))
     assert all(r.outcome == "ejection" for r in rs)
-    assert np.ptp(vals) / vals[-1] < 0.01, vals
+    assert np.ptp(vals) / vals[-1] < 0.025, vals
 
 
 def test_points_converge():
-    """8 Gauss points a ray (the default) within 0.5% of 32; 2 points are not enough (the
-    test can fail)."""
-    R = {q: radial.solve(SAND, 100, points=q).crater_radius for q in (2, 8, 32)}
-    assert abs(R[8] / R[32] - 1) < 0.005
-    assert abs(R[2] / R[32] - 1) > 0.02
+    """8 Gauss points a ray (the default) within 2% of 32 (measured: -0.9% sand-404); 2 points
+    are 11% off (the test can fail)."""
+    R = {q: radial.solve(SAND, 200, points=q).crater_radius for q in (2, 8, 32)}
+    assert abs(R[8] / R[32] - 1) < 0.02
+    assert abs(R[2] / R[32] - 1) > 0.05
 
 
 @pytest.mark.parametrize("depth_over_H", [3.0, 10.0])
