@@ -29,17 +29,26 @@ def test_radial_answers_unchanged(key):
     # a camouflet's apex velocity is the zero crossing interpolated within a step: round-off of
     # the run's velocity scale, so its absolute tolerance is 1e-12 of the largest apex velocity
     vscale = float(np.max(np.abs(want["history"]["apex_velocity"])))
+    # the paper kernel gives the same bits on the same machine (1e-12 leaves room for another
+    # CPU's rounding only); the consistent kernel's plastic flow amplifies the rounding of a
+    # different compilation (fastmath reassociation): four compilations gave Schooner's R+ as
+    # 90.21166091, ...126, ...141 and ...279 m and its apex velocity 39.596672 to 39.596676 m/s,
+    # so its pins hold to 1e-6
+    rel = 1e-12 if variant == "paper" else 1e-6
     for k in ("crater_radius", "crater_radius_final", "breakdown_time", "apex_velocity"):
-        # the same machine gives the same bits; 1e-12 leaves room for another CPU's rounding only
-        tol = 1e-12 * vscale if k == "apex_velocity" else 1e-300
-        assert getattr(r, k) == pytest.approx(want[k], rel=1e-12, abs=tol), k
+        tol = rel * vscale if k == "apex_velocity" else 1e-300
+        assert getattr(r, k) == pytest.approx(want[k], rel=rel, abs=tol), k
     h = r.history
     assert len(h["time"]) == want["history_rows"]
     rows = want["sample_rows"]
     for col, vals in want["history"].items():
         got = h[col][rows]
         scale = max(1e-300, float(np.max(np.abs(vals))))
-        assert np.allclose(got, vals, rtol=1e-11, atol=1e-11 * scale), col
+        # the consistent kernel's histories: a different compilation moved Schooner's by up to 2e-3
+        # of a column's scale (the plastic fraction; the shear elastic energy 8e-4; the energies
+        # that close the budget 1e-5 and less)
+        htol = 1e-11 if variant == "paper" else 5e-3
+        assert np.allclose(got, vals, rtol=htol, atol=htol * scale), col
     assert math.isfinite(r.crater_radius)
 
 
