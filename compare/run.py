@@ -221,7 +221,12 @@ def write_outputs(folder: Path, scene, run: Run, metrics, revolve=0, echo=print)
     """Figures, VTK, metrics.json, report.md and scene.toml into folder (the staged one)."""
     from .report import render
     notes = list(run.notes)
-    if _have("matplotlib"):
+    if run.interrupted:
+        # Ctrl-C: the frames, metrics and report within 2 s; the figures (most of the writing
+        # time: 7.6 of 8.2 s of a whole sand-404 run under cProfile) wait for a finished run
+        fig = {}
+        notes.append("figures not drawn: the run was interrupted")
+    elif _have("matplotlib"):
         fig = _figures(folder, scene, run, metrics)
     else:
         fig = {}

@@ -384,15 +384,10 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
             for j in range(n):
                 tn[j] = 0.0
         t_old = t
-        t += dt
         steps += 1
-        p1_old = p1
-        V1_old = V1
-        p1 = p1n
-        V1 = V1n
         # --- outputs, breakdown, stop (as radial.kernel.run_dome) ------------------------------
         status, krise, ktime, t, p1, V1 = _outputs_and_end(
-            r1c, r2c, vc, tc, r1n, r2n, vn, tn, H, t_old, dt, p1_old, p1n, V1_old, V1n, krise, ktime, hit_time,
+            r1c, r2c, vc, tc, r1n, r2n, vn, tn, H, t_old, dt, p1, p1n, V1, V1n, krise, ktime, hit_time,
             steps, outs, rise_break, t_max, max_steps)
         if want_hist:
             hrow, hstride = _thin_history(hist, hrow, hstride)

@@ -608,15 +608,10 @@ def run_dome(rays, par, outs, state, budget):
             for i in range(N):
                 atau_old[i] = atau_new[i]
         t_old = t
-        t += dt
         steps += 1
-        p1_old = p1
-        V1_old = V1
-        p1 = p1n
-        V1 = V1n
         # --- outputs, breakdown, stop ------------------------------------------------------
         status, krise, ktime, t, p1, V1 = _outputs_and_end(
-            r1c, r2c, vc, tc, r1n, r2n, vn, tn, H, t_old, dt, p1_old, p1n, V1_old, V1n, krise, ktime, hit_time,
+            r1c, r2c, vc, tc, r1n, r2n, vn, tn, H, t_old, dt, p1, p1n, V1, V1n, krise, ktime, hit_time,
             steps, outs, rise_break, t_max, max_steps)
         if want_hist:
             hrow, hstride = _thin_history(hist, hrow, hstride)
