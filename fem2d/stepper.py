@@ -100,17 +100,53 @@ class Setup:
             raise ValueError("overburden = False needs the lithostatic state (Setup.lithostatic)")
 
 
+def equilibrated(A, sweeps=3):
+    """The matrix Dr A Dc (CSC) and its scalings (dr, dc) after `sweeps` of Ruiz's equilibration
+    (each divides every row and column by the square root of its largest magnitude). The
+    tangent mixes displacements (m), pressures (Pa) and inertia M / dt^2 at the far nodes: its
+    entries span 1e-3 to 1e19, and SuperLU without scaling loses most of the pressure update to
+    rounding (benchmarks/bench_factor.py)."""
+    Ar, Ac = A.tocsr(), A.tocsc()
+    Ar.sum_duplicates()
+    Ac.sum_duplicates()
+    n = A.shape[0]
+    rows_r, cols_r = np.repeat(np.arange(n), np.diff(Ar.indptr)), Ar.indices
+    rows_c, cols_c = Ac.indices, np.repeat(np.arange(n), np.diff(Ac.indptr))
+    mag_r, mag_c = np.abs(Ar.data), np.abs(Ac.data)
+    empty_r, empty_c = np.diff(Ar.indptr) == 0, np.diff(Ac.indptr) == 0
+    start_r, start_c = np.minimum(Ar.indptr[:-1], Ar.nnz - 1), np.minimum(Ac.indptr[:-1], Ac.nnz - 1)
+    dr, dc = np.ones(n), np.ones(n)
+    for _ in range(sweeps):
+        rmax = np.maximum.reduceat(mag_r * dr[rows_r] * dc[cols_r], start_r)
+        cmax = np.maximum.reduceat(mag_c * dr[rows_c] * dc[cols_c], start_c)
+        dr /= np.sqrt(np.where(empty_r | (rmax <= 0.0), 1.0, rmax))
+        dc /= np.sqrt(np.where(empty_c | (cmax <= 0.0), 1.0, cmax))
+    As = Ac.copy()
+    As.data = Ac.data * dr[rows_c] * dc[cols_c]
+    return As, (dr, dc)
+
+
 class LinearSolver:
     """A sparse direct solver that keeps its factorisation: pypardiso when installed (and asked
     for, or "auto"), else SuperLU (scipy)."""
 
     keep_ordering = True     # pardiso: refactorise on the kept ordering while the pattern stays
+    # SuperLU: the tangent equilibrated (equilibrated()), then factorised in symmetric mode on the
+    # minimum degree ordering of A^T + A (its structure is symmetric), a diagonal pivot kept while
+    # it is above 0.01 of its column. Without the equilibration (equilibrate = False: COLAMD on the
+    # raw matrix, the solver before 2026-12-17) the solves lose 1e-4 of the displacement update
+    # and 9% of the pressure update on the coarse Schooner tangent, 8% and 31% on the medium one,
+    # and factorise 2-4 x slower (benchmarks/bench_factor.py, docs/performance.md)
+    equilibrate = True
+    ordering = "MMD_AT_PLUS_A"
+    pivot_threshold = 0.01
 
     def __init__(self, kind="auto"):
         self.kind = kind
         self.lu = None
         self._pardiso = None
         self._pattern = None          # (indptr, indices) of the last full pardiso factorisation
+        self._scale = None            # SuperLU: the row and column scalings of the factorised matrix
         if kind in ("auto", "pardiso"):
             try:
                 import pypardiso
@@ -142,7 +178,13 @@ class LinearSolver:
             self.lu = A
         else:
             try:
-                self.lu = spla.splu(A.tocsc(), permc_spec="COLAMD")
+                if self.equilibrate:
+                    As, self._scale = equilibrated(A)
+                    self.lu = spla.splu(As, permc_spec=self.ordering, diag_pivot_thresh=self.pivot_threshold,
+                                        options=dict(SymmetricMode=True))
+                else:                          # the solver before 2026-12-17 (benchmarks/fem2d_speed.py)
+                    self._scale = None
+                    self.lu = spla.splu(A.tocsc(), permc_spec="COLAMD")
             except RuntimeError as e:          # "Factor is exactly singular": a degenerate tangent
                 raise StepFailed(f"the tangent cannot be factorised ({e})") from None
 
@@ -160,7 +202,10 @@ class LinearSolver:
     def solve(self, b):
         if self._pardiso is not None:
             return self._pardiso.solve(self.lu, b)
-        return self.lu.solve(b)
+        if self._scale is None:
+            return self.lu.solve(b)
+        dr, dc = self._scale
+        return dc * self.lu.solve(dr * b)
 
     def __call__(self, A, b):
         self.factor(A)
