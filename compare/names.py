@@ -15,9 +15,11 @@ RADIAL_VARIANTS = {"radial": "paper", "radial_consistent": "consistent"}
 # how the figures and tables name them
 MODEL_LABELS = {"radial": "radial (paper)", "radial_consistent": "radial (consistent)", "fem2d": "fem2d"}
 RESOLUTIONS = tuple(PRESETS)                 # coarse, medium, fine
-# the default fem2d preset of `compare run`: within about 1% of fine in crater radius and
-# breakdown time, and a few minutes for a scene (docs/verification.md, "dome stage")
-DEFAULT_RESOLUTION = "medium"
+# the default fem2d preset of `compare run`: coarse, which is as close to fine as medium in
+# the crater radius (sand-404 -0.15% against -0.07%, Schooner -0.50% against -0.55%) and the
+# breakdown time (0.12% and 0.00%), in a ninth of the time (docs/verification.md, "Mesh
+# convergence", docs/performance.md); medium and fine on --resolution
+DEFAULT_RESOLUTION = "coarse"
 # the radial resolutions of `compare convergence`
 RADIAL_CELLS = (25, 50, 100, 200, 400, 800)
 # the default fem2d preset of `compare decompose` (six finite-element runs)

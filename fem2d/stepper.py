@@ -36,12 +36,17 @@ import dataclasses
 import time as _time
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from numba import njit
+from radial._cache import ensure_numba_cache
 
 from .assembly import Pattern, Space, boundary_pieces
 from .boundary import volume_functional
 from .material import M_VEC, jacobian, piola, return_map, yield_limit
 from .switches import cone_dofs, ray_basis, shear_mode
+
+ensure_numba_cache()          # before the jitted function below is defined
 
 __all__ = ["Material", "Setup", "State", "StepFailed", "Simulation", "velocity_dofs"]
 
@@ -106,24 +111,39 @@ def equilibrated(A, sweeps=3):
     tangent mixes displacements (m), pressures (Pa) and inertia M / dt^2 at the far nodes: its
     entries span 1e-3 to 1e19, and SuperLU without scaling loses most of the pressure update to
     rounding (benchmarks/bench_factor.py)."""
-    Ar, Ac = A.tocsr(), A.tocsc()
-    Ar.sum_duplicates()
-    Ac.sum_duplicates()
-    n = A.shape[0]
-    rows_r, cols_r = np.repeat(np.arange(n), np.diff(Ar.indptr)), Ar.indices
-    rows_c, cols_c = Ac.indices, np.repeat(np.arange(n), np.diff(Ac.indptr))
-    mag_r, mag_c = np.abs(Ar.data), np.abs(Ac.data)
-    empty_r, empty_c = np.diff(Ar.indptr) == 0, np.diff(Ac.indptr) == 0
-    start_r, start_c = np.minimum(Ar.indptr[:-1], Ar.nnz - 1), np.minimum(Ac.indptr[:-1], Ac.nnz - 1)
+    A = A.tocsr()
+    A.sum_duplicates()
+    data, dr, dc = _ruiz(A.indptr, A.indices, A.data, sweeps)
+    return sp.csr_matrix((data, A.indices, A.indptr), shape=A.shape).tocsc(), (dr, dc)
+
+
+@njit(cache=True)
+def _ruiz(indptr, indices, data, sweeps):
+    """Ruiz's sweeps over a CSR matrix: the scaled entries and the row and column scalings."""
+    n = indptr.size - 1
     dr, dc = np.ones(n), np.ones(n)
+    rmax, cmax = np.zeros(n), np.zeros(n)
     for _ in range(sweeps):
-        rmax = np.maximum.reduceat(mag_r * dr[rows_r] * dc[cols_r], start_r)
-        cmax = np.maximum.reduceat(mag_c * dr[rows_c] * dc[cols_c], start_c)
-        dr /= np.sqrt(np.where(empty_r | (rmax <= 0.0), 1.0, rmax))
-        dc /= np.sqrt(np.where(empty_c | (cmax <= 0.0), 1.0, cmax))
-    As = Ac.copy()
-    As.data = Ac.data * dr[rows_c] * dc[cols_c]
-    return As, (dr, dc)
+        rmax[:] = 0.0
+        cmax[:] = 0.0
+        for i in range(n):
+            for k in range(indptr[i], indptr[i + 1]):
+                j = indices[k]
+                m = abs(data[k]) * dr[i] * dc[j]
+                if m > rmax[i]:
+                    rmax[i] = m
+                if m > cmax[j]:
+                    cmax[j] = m
+        for i in range(n):
+            if rmax[i] > 0.0:
+                dr[i] /= np.sqrt(rmax[i])
+            if cmax[i] > 0.0:
+                dc[i] /= np.sqrt(cmax[i])
+    out = np.empty_like(data)
+    for i in range(n):
+        for k in range(indptr[i], indptr[i + 1]):
+            out[k] = data[k] * dr[i] * dc[indices[k]]
+    return out, dr, dc
 
 
 class LinearSolver:
