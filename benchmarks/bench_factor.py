@@ -37,7 +37,8 @@ def tangent(scene, resolution):
     st = sim.state
     x = np.concatenate([np.zeros(st.pattern.Nu), st.p, [st.p1]])
     ev = sim._evaluate(st, x, 1e-4, tangent=True)
-    return ev["K"].tocsr(), -ev["R"][st.pattern.free]
+    n_u = st.pattern.n_red - st.pattern.Np - 1         # the free displacements, then p, then p1
+    return ev["K"].tocsr(), -ev["R"][st.pattern.free], n_u
 
 
 def refined(K, b, sweeps=5):
@@ -57,9 +58,8 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--steps", type=int, default=0)
     a = ap.parse_args(argv)
-    K, b = tangent(a.scene, a.resolution)
+    K, b, n_u = tangent(a.scene, a.resolution)
     print(f"{a.scene} {a.resolution}: {K.shape[0]} unknowns, {K.nnz} non-zeros")
-    n_u = K.shape[0] - int(np.sum(K.diagonal() == 0.0))      # the pressure rows have no diagonal
     exact = refined(K, b)
 
     def errors(x):

@@ -15,9 +15,10 @@ RADIAL_VARIANTS = {"radial": "paper", "radial_consistent": "consistent"}
 # how the figures and tables name them
 MODEL_LABELS = {"radial": "radial (paper)", "radial_consistent": "radial (consistent)", "fem2d": "fem2d"}
 RESOLUTIONS = tuple(PRESETS)                 # coarse, medium, fine
-# the default fem2d preset of `compare run`: coarse, which is as close to fine as medium in
-# the crater radius (sand-404 -0.15% against -0.07%, Schooner -0.50% against -0.55%) and the
-# breakdown time (0.12% and 0.00%), in a ninth of the time (docs/verification.md, "Mesh
+# the default fem2d preset of `compare run`: coarse, 0.5% below fine in the crater radius
+# (Schooner -0.50%, -0.85% on another Newton path, as close as medium's -0.55%; sand-404 -0.15%
+# against medium's -0.07%) and
+# 0.12% in the breakdown time, in an eighth of medium's time (docs/verification.md, "Mesh
 # convergence", docs/performance.md); medium and fine on --resolution
 DEFAULT_RESOLUTION = "coarse"
 # the radial resolutions of `compare convergence`

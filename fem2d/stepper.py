@@ -111,7 +111,7 @@ def equilibrated(A, sweeps=3):
     tangent mixes displacements (m), pressures (Pa) and inertia M / dt^2 at the far nodes: its
     entries span 1e-3 to 1e19, and SuperLU without scaling loses most of the pressure update to
     rounding (benchmarks/bench_factor.py)."""
-    A = A.tocsr()
+    A = sp.csr_matrix(A, copy=True)          # the caller's matrix is left as it was
     A.sum_duplicates()
     data, dr, dc = _ruiz(A.indptr, A.indices, A.data, sweeps)
     return sp.csr_matrix((data, A.indices, A.indptr), shape=A.shape).tocsc(), (dr, dc)
@@ -154,9 +154,9 @@ class LinearSolver:
     # SuperLU: the tangent equilibrated (equilibrated()), then factorised in symmetric mode on the
     # minimum degree ordering of A^T + A (its structure is symmetric), a diagonal pivot kept while
     # it is above 0.01 of its column. Without the equilibration (equilibrate = False: COLAMD on the
-    # raw matrix, the solver before 2026-12-17) the solves lose 1e-4 of the displacement update
-    # and 9% of the pressure update on the coarse Schooner tangent, 8% and 31% on the medium one,
-    # and factorise 2-4 x slower (benchmarks/bench_factor.py, docs/performance.md)
+    # raw matrix, the solver before 2026-12-17) the solves of the Schooner tangents are wrong by
+    # percent in the pressure update and factorise 1.5-2.3 x slower (benchmarks/bench_factor.py,
+    # the table in docs/performance.md)
     equilibrate = True
     ordering = "MMD_AT_PLUS_A"
     pivot_threshold = 0.01
@@ -225,6 +225,8 @@ class LinearSolver:
         if self._scale is None:
             return self.lu.solve(b)
         dr, dc = self._scale
+        if np.ndim(b) == 2:                    # several right-hand sides, as columns
+            return dc[:, None] * self.lu.solve(dr[:, None] * b)
         return dc * self.lu.solve(dr * b)
 
     def __call__(self, A, b):

@@ -1,21 +1,27 @@
 """The finite-element reference's answers at the coarse preset on sand-404 and Schooner, and
 the tolerances tests/test_fem2d_reference.py holds them to, as tests/data/fem2d_reference.json.
 
-What the test asks: the coarse R+, R_final and breakdown time lie within a tolerance of the
-fine preset's (the mesh-convergence table of docs/verification.md, `compare convergence
-SCENE`), and the apex rise at ten times within a tolerance of this commit's coarse run. Each
-tolerance is what the measurements justify, written down beside it:
+What the test asks, each tolerance written down beside the measurements that justify it:
 
-    tolerance = |coarse - fine| of the convergence table + the solver-path spread
+- against the fine preset (the mesh-convergence table of docs/verification.md, `compare
+  convergence SCENE`): the coarse R+, R_final and breakdown time within
 
-the spread being max - min of the quantity over four runs of this commit that differ only in
-how Newton gets to the same tolerance (the kept factorisation refreshed when the residual falls
-by less than 0.5 (the default), 0.1 or 0.01 an iteration, and a fresh tangent every
-iteration). The spread is how much a machine's round-off, a BLAS or a solver change may move
-the answer without changing the physics or the discretisation (a different sequence of
-accepted steps and remeshes: Schooner's R+ moves by about 0.4%); the table's term is the
-discretisation error the coarse preset has against fine. For the apex rise the table's term is
-the dome-profile difference of coarse against fine (in units of H).
+      tolerance_fine = max over the paths of |path / fine - 1| + spread
+
+  the coarse preset's measured error against fine on every Newton path measured, plus the
+  spread as the margin for a path not measured;
+- against this commit's coarse run (a restructuring or a speed-up must not change the answer):
+  the same three and the apex rise at ten times within
+
+      tolerance_run = 2 x spread
+
+the spread being max - min of the quantity (relative to fine; the apex rise in H) over four
+runs of this commit that differ only in how Newton gets to the same tolerance (the kept
+factorisation refreshed when the residual falls by less than 0.5 (the default), 0.1 or 0.01 an
+iteration, and a fresh tangent every iteration). The spread is how much a machine's
+round-off, a BLAS or a solver change may move the answer without changing the physics or the
+discretisation (another sequence of accepted steps and remeshes: Schooner's R+ moves by 0.36%);
+the factor 2 allows for paths the four do not cover.
 
     python scripts/fem2d_reference.py [--out tests/data/fem2d_reference.json]   (about 6 min)"""
 import argparse
@@ -34,15 +40,11 @@ ANSWERS = ("crater_radius", "crater_radius_final", "breakdown_time")
 RISE_FRACTIONS = tuple(np.round(np.linspace(0.1, 1.0, 10), 2))   # of the breakdown time
 
 # docs/verification.md, "Mesh convergence" (`compare convergence sand-404`, `compare convergence
-# schooner`): the fine preset (56179 and 60807 DOFs) and the coarse run of the same table, and
-# the coarse dome profile's largest difference against fine (H/6, H/3, H/2), in H
+# schooner`): the fine preset (56179 and 60807 DOFs; tests/test_fem2d_reference.py reads them
+# back from that table)
 CONVERGENCE_TABLE = {
-    "sand-404": {"fine": {"crater_radius": 0.10908, "crater_radius_final": 0.10908, "breakdown_time": 0.021112},
-                 "coarse": {"crater_radius": 0.10892, "crater_radius_final": 0.10892, "breakdown_time": 0.021137},
-                 "profile_coarse_vs_fine": 1.39e-3},
-    "schooner": {"fine": {"crater_radius": 83.685, "crater_radius_final": 108.02, "breakdown_time": 1.5937},
-                 "coarse": {"crater_radius": 83.215, "crater_radius_final": 107.62, "breakdown_time": 1.5937},
-                 "profile_coarse_vs_fine": 2.01e-3},
+    "sand-404": {"fine": {"crater_radius": 0.10908, "crater_radius_final": 0.10908, "breakdown_time": 0.021112}},
+    "schooner": {"fine": {"crater_radius": 83.685, "crater_radius_final": 108.02, "breakdown_time": 1.5937}},
 }
 
 # the solver paths of the spread: Setup fields set on the scene's setup
@@ -82,18 +84,20 @@ def scene_entry(name):
     rise = {label: rises(r, t_break, H) for label, r in runs.items()}
     spread = {k: float(np.ptp([getattr(r, k) for r in runs.values()]) / table["fine"][k]) for k in ANSWERS}
     spread["apex_rise"] = float(np.max(np.ptp(np.array(list(rise.values())), axis=0)))
-    tolerance = {k: abs(table["coarse"][k] / table["fine"][k] - 1.0) + spread[k] for k in ANSWERS}
-    tolerance["apex_rise"] = table["profile_coarse_vs_fine"] + spread["apex_rise"]
+    paths = {label: {**{k: getattr(r, k) for k in ANSWERS}, "steps": r.steps, "remeshes": r.remeshes,
+                     "newton": int(sum(r.history["newton"])), "wall_time": r.wall_time, "apex_rise_over_H": rise[label]}
+             for label, r in runs.items()}
     return {"outcome": f.outcome, "dofs": f.dofs, "steps": f.steps, "remeshes": f.remeshes,
             **{k: getattr(f, k) for k in ANSWERS}, "apex_velocity": f.apex_velocity,
             "volume_drift": f.volume_drift, "energy_error": f.energy_error,
             "rise_fractions": list(RISE_FRACTIONS), "apex_rise_over_H": rise["default"],
-            "fine": table["fine"], "table_coarse": table["coarse"],
-            "profile_coarse_vs_fine": table["profile_coarse_vs_fine"],
-            "paths": {label: {**{k: getattr(r, k) for k in ANSWERS}, "steps": r.steps, "remeshes": r.remeshes,
-                              "newton": int(sum(r.history["newton"])), "wall_time": r.wall_time}
-                      for label, r in runs.items()},
-            "spread": spread, "tolerance": tolerance}
+            "fine": table["fine"], "paths": paths, "spread": spread, **tolerances(table["fine"], paths, spread)}
+
+
+def tolerances(fine, paths, spread):
+    """The two tolerances of the module docstring from the paths' answers and their spread."""
+    return {"tolerance_fine": {k: max(abs(p[k] / fine[k] - 1.0) for p in paths.values()) + spread[k] for k in ANSWERS},
+            "tolerance_run": {k: 2.0 * spread[k] for k in (*ANSWERS, "apex_rise")}}
 
 
 if __name__ == "__main__":
@@ -106,9 +110,9 @@ if __name__ == "__main__":
     for name in SCENES:
         scenes[name] = scene_entry(name)
         e = scenes[name]
-        print(name, "R+", e["crater_radius"], "tolerances", {k: f"{v:.2%}" for k, v in e["tolerance"].items()
-                                                             if k != "apex_rise"},
-              f"apex rise {e['tolerance']['apex_rise']:.2e} H")
+        print(name, "R+", e["crater_radius"], "against fine", {k: f"{v:.2%}" for k, v in e["tolerance_fine"].items()},
+              "against this run", {k: f"{v:.2%}" for k, v in e["tolerance_run"].items() if k != "apex_rise"},
+              f"apex rise {e['tolerance_run']['apex_rise']:.2e} H")
     Path(a.out).write_text(json.dumps(to_jsonable({
         "commit": commit, "resolution": "coarse", "method": __doc__.split("\n\n")[1],
         "scenes": scenes}), indent=1) + "\n")

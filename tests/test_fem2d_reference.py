@@ -1,16 +1,17 @@
 """The finite-element reference's answer pinned on two real scenes, sand-404 and Schooner, at
 the coarse preset (the one CI can afford): R+, R_final and the breakdown time against the fine
-preset's (docs/verification.md, mesh convergence), the apex rise at ten times against the
-coarse run of the commit named in tests/data/fem2d_reference.json.
+preset's (docs/verification.md, mesh convergence), and the same with the apex rise at ten
+times against the coarse run of the commit named in tests/data/fem2d_reference.json.
 
-Each tolerance is written in that file beside the measurements that justify it
-(scripts/fem2d_reference.py): the coarse preset's own difference from fine in the convergence
-table plus the spread of the answer over four Newton paths of the same tolerance. They are
-0.2-1.0%: a speed-up or a restructuring that changes the answer by more than a machine's
-round-off moves it (Schooner's R+ by 0.4%) fails here, and a bit-for-bit pin would fail on
-another machine's BLAS. The steps, remeshes and histories row by row are not pinned for the
-same reason."""
+The tolerances are written in that file beside the runs that justify them
+(scripts/fem2d_reference.py): against fine, the coarse preset's measured error on four Newton
+paths of the same tolerance plus their spread; against the pinned run, twice the spread
+(sand-404 0.16%, Schooner 0.73% in R+). A speed-up or a restructuring that changes the answer
+by more than a machine's round-off moves it fails here; a bit-for-bit pin would fail on another
+machine's BLAS (it did: 243 steps against 242 from the same code). The steps, remeshes and the
+histories row by row are not pinned for that reason."""
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,8 @@ import pytest
 import fem2d
 from radial import load_scene
 
-REF = json.loads((Path(__file__).parent / "data" / "fem2d_reference.json").read_text())
+HERE = Path(__file__).parent
+REF = json.loads((HERE / "data" / "fem2d_reference.json").read_text())
 ANSWERS = ("crater_radius", "crater_radius_final", "breakdown_time")
 
 
@@ -28,15 +30,15 @@ def run(request):
     return request.param, fem2d.solve(request.param, resolution=REF["resolution"], progress=False)
 
 
-def test_the_tolerances_are_the_measured_ones():
-    """The tolerances are the sum the file says, not a number typed in, and no wider than 1%."""
+def test_the_fine_answers_are_the_documented_ones():
+    """The fine values the pin holds the coarse run to are those of docs/verification.md's
+    mesh-convergence table (R+, R_final, breakdown time of the fine rows), not numbers of their own."""
+    text = (HERE.parent / "docs" / "verification.md").read_text()
     for name, e in REF["scenes"].items():
-        for k in ANSWERS:
-            want = abs(e["table_coarse"][k] / e["fine"][k] - 1.0) + e["spread"][k]
-            assert e["tolerance"][k] == pytest.approx(want, rel=1e-12) and e["tolerance"][k] <= 0.01, (name, k)
-            values = [p[k] for p in e["paths"].values()]
-            assert e["spread"][k] == pytest.approx((max(values) - min(values)) / e["fine"][k], rel=1e-12)
-        assert e["tolerance"]["apex_rise"] == pytest.approx(e["profile_coarse_vs_fine"] + e["spread"]["apex_rise"])
+        row = re.search(rf"^\| {re.escape(name)} \| fine \| (\d+) \| \d+ \| \d+ \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|",
+                        text, re.M)
+        assert row, name
+        assert [float(row.group(i)) for i in (2, 3, 4)] == [e["fine"][k] for k in ANSWERS], name
 
 
 def test_fem2d_answers_against_the_fine_preset(run):
@@ -44,17 +46,24 @@ def test_fem2d_answers_against_the_fine_preset(run):
     want = REF["scenes"][name]
     assert f.outcome == want["outcome"] == "ejection" and f.dofs == want["dofs"]
     for k in ANSWERS:
-        got, fine, tol = getattr(f, k), want["fine"][k], want["tolerance"][k]
+        got, fine, tol = getattr(f, k), want["fine"][k], want["tolerance_fine"][k]
         assert abs(got / fine - 1.0) <= tol, f"{name} {k}: {got:.6g} is {got / fine - 1:+.3%} from fine {fine}, allowed {tol:.3%}"
     assert abs(f.volume_drift) < 1e-5 and f.energy_error < 0.02
+
+
+def test_fem2d_answers_unchanged(run):
+    name, f = run
+    want = REF["scenes"][name]
+    for k in ANSWERS:
+        change = (getattr(f, k) - want[k]) / want["fine"][k]
+        assert abs(change) <= want["tolerance_run"][k], f"{name} {k}: moved by {change:+.3%} from the pinned run"
 
 
 def test_fem2d_dome_rise_unchanged(run):
     name, f = run
     want = REF["scenes"][name]
     H = load_scene(name).values["charge.depth"]
-    t_break = want["breakdown_time"]
     h = f.history
-    got = np.interp(np.array(want["rise_fractions"]) * t_break, h["time"], h["apex_rise"]) / H
+    got = np.interp(np.array(want["rise_fractions"]) * want["breakdown_time"], h["time"], h["apex_rise"]) / H
     diff = np.abs(got - np.array(want["apex_rise_over_H"]))
-    assert diff.max() <= want["tolerance"]["apex_rise"], (name, diff.max(), want["tolerance"]["apex_rise"])
+    assert diff.max() <= want["tolerance_run"]["apex_rise"], (name, diff.max(), want["tolerance_run"]["apex_rise"])

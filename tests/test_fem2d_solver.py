@@ -64,3 +64,39 @@ def test_without_equilibration_the_pressure_update_is_lost(system, monkeypatch):
     lin = LinearSolver("superlu")
     lin.factor(K)
     assert max(errors(lin.solve(b), exact, n_u)) > 1e-6
+
+
+def test_equilibration_sweeps_against_plain_numpy():
+    """The compiled sweeps (fem2d.stepper._ruiz) against the same sweeps written with numpy, on
+    a small matrix with duplicate entries (summed first), an explicit zero and an empty row."""
+    import scipy.sparse as sp
+    rng = np.random.default_rng(3)
+    n = 40
+    rows = rng.integers(0, n, 300)
+    cols = rng.integers(0, n, 300)
+    vals = rng.standard_normal(300) * 10.0 ** rng.uniform(-8, 12, 300)
+    rows[rows == 7] = 8                          # row 7 stays empty
+    vals[:5] = 0.0
+    A = sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
+    before = A.copy()
+    As, (dr, dc) = equilibrated(A, sweeps=3)
+    assert (A != before).nnz == 0                # the caller's matrix is left alone
+    D = np.abs(A.toarray())
+    er, ec = np.ones(n), np.ones(n)
+    for _ in range(3):
+        B = D * er[:, None] * ec[None, :]
+        rmax, cmax = B.max(axis=1), B.max(axis=0)
+        er /= np.sqrt(np.where(rmax > 0, rmax, 1.0))
+        ec /= np.sqrt(np.where(cmax > 0, cmax, 1.0))
+    assert np.allclose(dr, er, rtol=1e-14) and np.allclose(dc, ec, rtol=1e-14)
+    assert dr[7] == 1.0
+    assert np.allclose(As.toarray(), A.toarray() * er[:, None] * ec[None, :], rtol=1e-14, atol=0.0)
+
+
+def test_several_right_hand_sides(system):
+    K, b, exact, n_u = system
+    lin = LinearSolver("superlu")
+    lin.factor(K)
+    X = lin.solve(np.column_stack([b, 2.0 * b]))
+    assert X.shape == (b.size, 2)
+    assert max(errors(X[:, 0], exact, n_u)) < 1e-10 and max(errors(X[:, 1], 2.0 * exact, n_u)) < 1e-10
