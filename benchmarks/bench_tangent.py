@@ -77,5 +77,20 @@ def main(argv=None):
     print(f"tangent asked for afterwards:           {t_tan:7.3f} s")
     print(f"residuals, largest difference: {same_R:.1e}; tangent built later against with the residual: {same_K:.1e}")
 
+    # the residual's contractions over the basis: numpy's einsum (before 2026-12-17) against the
+    # compiled element-major loops of Space.g_of and Space.forces_of
+    sp_.g_of(du), sp_.forces_of(A[0], A[1])                       # compiled before timing
+    t_g0, g0 = median_time(lambda: np.einsum("ajeq,je->aeq", sp_.B, du[sp_.edofs]), a.repeat)
+    t_g1, g1 = median_time(lambda: sp_.g_of(du), a.repeat)
+    P1, P2 = A[0], A[1]                                              # two (5, nel, nq) fields
+    t_f0, f0 = median_time(lambda: [np.einsum("ajeq,aeq,eq->je", sp_.B, P, sp_.w, optimize=True) for P in (P1, P2)],
+                           a.repeat)
+    t_f1, f1 = median_time(lambda: sp_.forces_of(P1, P2), a.repeat)
+    dg = float(np.abs(g1 - g0).max() / np.abs(g0).max())
+    df = max(float(np.abs(x1 - x0).max() / np.abs(x0).max()) for x0, x1 in zip(f0, f1))
+    print(f"g-vectors, einsum {t_g0 * 1e3:.3f} ms, compiled {t_g1 * 1e3:.3f} ms ({t_g0 / t_g1:.1f} x; difference {dg:.1e})")
+    print(f"element forces of two fields, einsum {t_f0 * 1e3:.3f} ms, compiled {t_f1 * 1e3:.3f} ms "
+          f"({t_f0 / t_f1:.1f} x; difference {df:.1e})")
+
 if __name__ == "__main__":
     main()

@@ -1,7 +1,9 @@
-"""The finite-element reference's wall time with the linear solver of 2026-12-17 (SuperLU on
-the equilibrated tangent, symmetric mode, MMD(A^T+A)) against the one before (SuperLU with
-COLAMD on the raw tangent, `LinearSolver.equilibrate = False`), run after one another in one
-process, each answer's error against the fine preset of docs/verification.md.
+"""The finite-element reference's wall time with the changes of 2026-12-17 against the code
+before, run after one another in one process, each answer's error against the fine preset of
+docs/verification.md. Now: the linear solver (SuperLU on the equilibrated tangent, symmetric
+mode, MMD(A^T+A)) and the residual's contractions as compiled loops; before: SuperLU with
+COLAMD on the raw tangent (`LinearSolver.equilibrate = False`) and numpy's einsum
+(`fem2d.assembly.COMPILED = False`).
 
     python benchmarks/fem2d_speed.py [--scenes sand-404,schooner] [--resolutions coarse,medium]
 """
@@ -10,6 +12,7 @@ import json
 from pathlib import Path
 
 import fem2d
+from fem2d import assembly
 from fem2d.stepper import LinearSolver
 
 # the fine preset's answers (docs/verification.md), as the pins keep them
@@ -28,8 +31,8 @@ def main(argv=None):
     for scene in a.scenes.split(","):
         for res in a.resolutions.split(","):
             walls = {}
-            for label, eq in (("before (COLAMD, raw)", False), ("now (equilibrated, MMD)", True)):
-                LinearSolver.equilibrate = eq
+            for label, eq in (("before (COLAMD, raw; einsum)", False), ("now (equilibrated, MMD; compiled)", True)):
+                LinearSolver.equilibrate = assembly.COMPILED = eq
                 r = fem2d.solve(scene, res, progress=False)
                 walls[eq] = r.wall_time
                 f = FINE[scene]
@@ -38,7 +41,7 @@ def main(argv=None):
                       f"{r.steps} | {sum(r.history['newton'])} | {sum(r.history['factorisations'])} | "
                       f"{r.crater_radius:.5g} | {err['crater_radius']:+.2%} | {err['crater_radius_final']:+.2%} | "
                       f"{err['breakdown_time']:+.2%} | {r.volume_drift:.1e} | {r.energy_error:.1e} |", flush=True)
-    LinearSolver.equilibrate = True
+    LinearSolver.equilibrate = assembly.COMPILED = True
 
 
 if __name__ == "__main__":

@@ -12,11 +12,18 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
+from radial._cache import ensure_numba_cache
 from skfem import Basis, ElementTriP1, ElementTriP2, ElementVector
 
 from .boundary import facet_nodes
 
+ensure_numba_cache()          # before the jitted functions below are defined
+
 INTORDER = 4
+# the residual's contractions as compiled loops (g_of, forces_of); False: numpy's einsum, as
+# before 2026-12-17 (the baseline of benchmarks/fem2d_speed.py)
+COMPILED = True
 
 
 class Space:
@@ -49,10 +56,33 @@ class Space:
         self.edofs = ub.element_dofs                              # (12, nel)
         self.pdofs = self.pb.element_dofs                         # (3, nel)
 
+    @property
+    def Bt(self):
+        """The g-vectors of the basis element-major, (nel, nq, 5, 12), kept: the layout the
+        compiled contractions and the batched stiffness read contiguously."""
+        Bt = self.__dict__.get("_Bt")
+        if Bt is None:
+            Bt = self._Bt = np.ascontiguousarray(self.B.transpose(2, 3, 0, 1))
+        return Bt
+
     # -- fields at the quadrature points --------------------------------------------------------
     def g_of(self, du):
-        """g-vectors of a displacement increment at the quadrature points: (5, nel, nq)."""
-        return np.einsum("ajeq,je->aeq", self.B, du[self.edofs])
+        """g-vectors of a displacement increment at the quadrature points: (5, nel, nq), the sum
+        einsum("ajeq,je->aeq", B, du[edofs]) as a compiled element-major loop (_g_of;
+        benchmarks/bench_tangent.py times it against the einsum)."""
+        if not COMPILED:
+            return np.einsum("ajeq,je->aeq", self.B, du[self.edofs])
+        return _g_of(self.Bt, np.ascontiguousarray(du[self.edofs].T))
+
+    def forces_of(self, *fields):
+        """int P : B r dA of each element for each Piola field P (5, nel, nq): a (12, nel) array
+        each, the sum einsum("ajeq,aeq,eq->je", B, P, w) as one compiled element-major pass
+        over the basis for all the fields (_forces_of; benchmarks/bench_tangent.py times it
+        against two einsums)."""
+        if not COMPILED:
+            return tuple(np.einsum("ajeq,aeq,eq->je", self.B, P, self.w, optimize=True) for P in fields)
+        out = _forces_of(self.Bt, np.stack(fields), self.w)
+        return tuple(out[i].T for i in range(len(fields)))
 
     def vec_of(self, u):
         return np.einsum("ajeq,je->aeq", self.V, u[self.edofs])
@@ -66,9 +96,7 @@ class Space:
         (nel, nq, 5, 5): (12, 12, nel). Batched matmuls on element-major copies of the basis: the
         same sum as einsum("ajeq,abeq,bkeq,eq->jke"), whose contraction path reshapes large
         temporaries and costs about three times as much (benchmarks/bench_tangent.py)."""
-        Bt = self.__dict__.get("_Bt")
-        if Bt is None:
-            Bt = self._Bt = np.ascontiguousarray(self.B.transpose(2, 3, 0, 1))     # (nel, nq, 5, 12)
+        Bt = self.Bt
         nel, nq = self.w.shape
         AB = A @ Bt
         AB *= self.w[:, :, None, None]
@@ -101,6 +129,36 @@ class Space:
     def volume(self):
         """The medium's volume / 2 pi: int r dA."""
         return float(self.w.sum())
+
+
+@njit(cache=True)
+def _g_of(Bt, duT):
+    nel, nq, na, nb = Bt.shape
+    out = np.empty((na, nel, nq))
+    for e in range(nel):
+        for q in range(nq):
+            for a in range(na):
+                acc = 0.0
+                for j in range(nb):
+                    acc += Bt[e, q, a, j] * duT[e, j]
+                out[a, e, q] = acc
+    return out
+
+
+@njit(cache=True)
+def _forces_of(Bt, P, w):
+    nel, nq, na, nb = Bt.shape
+    nf = P.shape[0]
+    out = np.zeros((nf, nel, nb))
+    for e in range(nel):
+        for q in range(nq):
+            wq = w[e, q]
+            for f in range(nf):
+                for a in range(na):
+                    c = P[f, a, e, q] * wq
+                    for j in range(nb):
+                        out[f, e, j] += Bt[e, q, a, j] * c
+    return out
 
 
 class Pattern:

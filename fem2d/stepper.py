@@ -513,8 +513,7 @@ class Simulation:
         """r at the state itself (du = 0): deviator, gravity and loads at its time."""
         space = state.space
         P0 = piola(state.s, np.zeros((5,) + space.r.shape))[0]
-        f = np.bincount(space.edofs.ravel(), weights=np.einsum("ajeq,aeq,eq->je", space.B, P0, space.w).ravel(),
-                        minlength=space.ub.N)
+        f = np.bincount(space.edofs.ravel(), weights=space.forces_of(P0)[0].ravel(), minlength=space.ub.N)
         Rl = self._loads(state, np.zeros(space.ub.N), state.t, state.p1, hessians=False)[0]
         return f + self._gravity_vector(space) + Rl
 
@@ -755,8 +754,7 @@ class Simulation:
         Pp = piola(-pq * M_VEC[:, None, None], g, derivatives=False)[0]
         J, dJ = jacobian(g)
         ed = space.edofs
-        Re_s = np.einsum("ajeq,aeq,eq->je", space.B, Ps, w, optimize=True)
-        Re_p = np.einsum("ajeq,aeq,eq->je", space.B, Pp, w, optimize=True)
+        Re_s, Re_p = space.forces_of(Ps, Pp)
         Rl, _, W, dWcav = self._loads(state, du, t_new, p1, hessians=False)     # _tangent takes the Hessians
         r_new = np.bincount(ed.ravel(), weights=Re_s.ravel(), minlength=Nu) + fgrav + Rl
         R_u = th * r_new + np.bincount(ed.ravel(), weights=Re_p.ravel(), minlength=Nu)

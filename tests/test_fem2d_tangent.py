@@ -51,3 +51,20 @@ def test_element_stiffness_is_the_einsum_sum(sim):
     K = sp_.stiffness_local(np.ascontiguousarray(np.moveaxis(A, (0, 1), (2, 3))))
     assert K.shape == (12, 12, nel)
     assert np.abs(K - ref).max() < 1e-12 * np.abs(ref).max()
+
+
+def test_compiled_contractions_are_the_einsum_sums(sim):
+    """Space.g_of and Space.forces_of (compiled element-major loops) against the einsum sums
+    over the basis they replace."""
+    sp_ = sim.state.space
+    nel, nq = sp_.w.shape
+    rng = np.random.default_rng(4)
+    du = rng.standard_normal(sp_.ub.N)
+    g = sp_.g_of(du)
+    ref = np.einsum("ajeq,je->aeq", sp_.B, du[sp_.edofs])
+    assert g.shape == (5, nel, nq) and np.abs(g - ref).max() < 1e-13 * np.abs(ref).max()
+    P1, P2 = rng.standard_normal((2, 5, nel, nq))
+    f1, f2 = sp_.forces_of(P1, P2)
+    for P, f in ((P1, f1), (P2, f2)):
+        ref = np.einsum("ajeq,aeq,eq->je", sp_.B, P, sp_.w)
+        assert f.shape == (12, nel) and np.abs(f - ref).max() < 1e-13 * np.abs(ref).max()
