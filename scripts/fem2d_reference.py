@@ -27,6 +27,8 @@ the factor 2 allows for paths the four do not cover.
 import argparse
 import json
 import subprocess
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -103,17 +105,35 @@ def tolerances(fine, paths, spread):
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="tests/data/fem2d_reference.json")
+    ap.add_argument("--force", action="store_true", help="replace an --out file that is not the project's pin")
     a = ap.parse_args()
+    out = Path(a.out)
+    if out.exists() and out.resolve() != (Path(__file__).parents[1] / "tests" / "data" / "fem2d_reference.json").resolve() \
+            and not a.force:
+        ap.error(f"--out {out} exists and is not the project's pin: name a new file or add --force")
+    if not out.parent.is_dir():
+        ap.error(f"--out {out}: the folder {out.parent} does not exist")
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     from compare.outputs import to_jsonable
     scenes = {}
     for name in SCENES:
-        scenes[name] = scene_entry(name)
+        try:
+            scenes[name] = scene_entry(name)
+        except KeyboardInterrupt:
+            print("fem2d_reference.py: interrupted; nothing written", file=sys.stderr)
+            raise SystemExit(130) from None
         e = scenes[name]
         print(name, "R+", e["crater_radius"], "against fine", {k: f"{v:.2%}" for k, v in e["tolerance_fine"].items()},
               "against this run", {k: f"{v:.2%}" for k, v in e["tolerance_run"].items() if k != "apex_rise"},
               f"apex rise {e['tolerance_run']['apex_rise']:.2e} H")
-    Path(a.out).write_text(json.dumps(to_jsonable({
-        "commit": commit, "resolution": "coarse", "method": __doc__.split("\n\n")[1],
-        "scenes": scenes}), indent=1) + "\n")
+    tmp = Path(tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")[1])
+    try:
+        tmp.write_text(json.dumps(to_jsonable({
+            "commit": commit, "resolution": "coarse", "method": "\n\n".join(__doc__.split("\n\n")[1:3]),
+            "scenes": scenes}), indent=1) + "\n")
+        tmp.replace(out)                      # whole or not at all
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        print(f"fem2d_reference.py: cannot write {out}: {e.strerror}", file=sys.stderr)
+        raise SystemExit(2) from None
     print(f"wrote {a.out} from {commit}")
