@@ -134,7 +134,27 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>-decompose/)")
     d.add_argument("--force", action="store_true", help="replace an output folder of another compare command "
                    "(never a folder with files compare did not write)")
+    k = sub.add_parser("calibrate", help="fit scene keys of one model to the observed craters of several scenes "
+                       "(bounded least squares); calibration.json, calibrated/<scene>.toml, report.md; resumable")
+    k.add_argument("spec", help="a calibration spec: a path, or the name of a shipped one (calibrate-sand, "
+                   "calibrate-field; docs/calibration.md has the format)")
+    k.add_argument("--out", type=Path, default=None, help="output folder (default runs/calibrations/<spec name>/)")
+    k.add_argument("--force", action="store_true", help="start afresh in an output folder of compare that holds "
+                   "another calibration's or another command's outputs (never one with files compare did not write)")
+    g = k.add_mutually_exclusive_group()
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="evaluate on this Dask distributed scheduler instead of local processes")
+    g.add_argument("--workers", type=_workers, default=None,
+                   help="local processes (default: the CPUs this process may use; 1 runs in this process)")
     return p
+
+
+def cmd_calibrate(args) -> int:
+    from .calibrate import calibration_spec_path, run_calibration
+    path = calibration_spec_path(args.spec)
+    out = args.out if args.out is not None else Path("runs") / "calibrations" / path.stem
+    run_calibration(path, out, workers=args.workers, scheduler=args.scheduler, force=args.force, echo=echo)
+    return 0
 
 
 def cmd_decompose(args) -> int:
@@ -259,7 +279,7 @@ def main(argv=None) -> int:
     try:
         args = parser.parse_args(argv)
         return {"list": cmd_list, "run": cmd_run, "convergence": cmd_convergence,
-                "sweep": cmd_sweep, "decompose": cmd_decompose}[args.command](args)
+                "sweep": cmd_sweep, "decompose": cmd_decompose, "calibrate": cmd_calibrate}[args.command](args)
     except (UsageError, SceneError, OutputError, radial.SolverOptionError) as e:
         with _Stopping(restore=argv is not None):
             print(f"error: {e}", file=sys.stderr)

@@ -41,7 +41,11 @@ LEGACY = {
     "convergence": ("convergence.md", "convergence.json", "convergence.png", "fem2d_*.json", "fem2d_*_steps.csv"),
     "sweep": ("results.csv", "sweep.json"),
     "decompose": ("decompose.md", "decompose.json", "decompose.csv", "decompose.png"),
+    "calibrate": ("calibration.json", "evaluations.json", "report.md", "calibration.png", "calibrated"),
 }
+# a folder that compare wrote inside its output folder (calibrate's calibrated/) is listed in
+# the parent's marker with this stand-in for size and time; its own marker lists its files
+_FOLDER = [-1, 0]
 _PART = re.compile(r"^\.(?P<name>.+)\.[^.]+\.part$")       # a temporary name of atomic_write
 
 
@@ -181,13 +185,15 @@ def _matches(name, patterns):
 def _stat(path: Path):
     """What the marker keeps of a file: its size and modification time (ns). A file changed
     since compare wrote it (an edited report.md) no longer matches, and counts as the user's."""
+    if path.is_dir() and not path.is_symlink():
+        return list(_FOLDER)
     st = path.lstat()
     return [st.st_size, st.st_mtime_ns]
 
 
 # files whose content the command checks when it takes them up again (a sweep's table, row by
 # row): a change since compare wrote them is allowed, the rows that do not check out are redone
-CHECKED_ON_RESUME = {"sweep": ("results.csv", "sweep.json")}
+CHECKED_ON_RESUME = {"sweep": ("results.csv", "sweep.json"), "calibrate": ("evaluations.json",)}
 
 
 def owner_of(folder: Path):
@@ -219,6 +225,11 @@ def owner_of(folder: Path):
             continue
         if n in listed:
             p = folder / n
+            if listed[n] == _FOLDER and p.is_dir() and not p.is_symlink():
+                sub, sub_foreign = owner_of(p)         # a folder of ours: ours if everything in it is
+                if sub != command or sub_foreign:
+                    foreign.append(n)
+                continue
             changed = listed[n] is not None and _stat(p) != listed[n] and n not in CHECKED_ON_RESUME.get(command, ())
             if p.is_symlink() or not p.is_file() or changed:
                 foreign.append(n)             # changed since compare wrote it, or not a plain file
@@ -246,7 +257,7 @@ def _legacy_record(folder, cmd, names):
     if cmd == "run":
         d = _json(folder / "metrics.json")
         return d is not None and {"scene", "code_version", "resolved_scene"} <= set(d)
-    if cmd == "decompose":                     # newer than the marker: never written without it
+    if cmd in ("decompose", "calibrate"):      # newer than the marker: never written without it
         return False
     if cmd == "sweep":
         d = _json(folder / "sweep.json")
@@ -292,7 +303,8 @@ def claim(out: Path, command: str, shown=None, force=False) -> str:
 def _write_marker(folder: Path, command: str, files, **extra):
     """The marker: the command and every file compare wrote here, with its size and time."""
     import radial
-    stats = {n: _stat(folder / n) for n in sorted(set(files) - {MARKER}) if (folder / n).is_file()}
+    stats = {n: _stat(folder / n) for n in sorted(set(files) - {MARKER})
+             if (folder / n).is_file() or (folder / n).is_dir()}
     write_json(folder / MARKER, {"command": command, "ejecta": radial.__version__, "files": stats, **extra})
 
 
@@ -303,7 +315,11 @@ def _remove_ours(folder: Path, keep_as=None):
     cmd, foreign = owner_of(folder)
     for n in os.listdir(folder):
         if n not in foreign:
-            (folder / n).unlink()
+            p = folder / n
+            if p.is_dir() and not p.is_symlink():    # a folder of ours (owner_of checked all of it)
+                _remove_ours(p)
+            else:
+                p.unlink()
     left = os.listdir(folder)
     if not left:
         folder.rmdir()
@@ -411,7 +427,8 @@ class InPlace:
             if state == "ours":
                 self.files = set(json.loads((self.out / MARKER).read_text(encoding="utf-8"))["files"]) \
                     if (self.out / MARKER).exists() else set(os.listdir(self.out))
-                self.files = {n for n in self.files if (self.out / n).is_file() and not _PART.match(n)}
+                self.files = {n for n in self.files if ((self.out / n).is_file() or (self.out / n).is_dir())
+                              and not _PART.match(n)}
             _write_marker(self.out, command, self.files)
 
     def __truediv__(self, name) -> Path:

@@ -100,10 +100,11 @@ def _fmt(var):
 
 
 def study_names():
-    """The sweep specs shipped with the project (compare/studies/*.toml)."""
+    """The sweep specs shipped with the project (compare/studies/*.toml but the calibration
+    specs, calibrate-*.toml)."""
     from importlib import resources
     return sorted(p.name[:-5] for p in resources.files("compare").joinpath("studies").iterdir()
-                  if p.name.endswith(".toml"))
+                  if p.name.endswith(".toml") and not p.name.startswith("calibrate-"))
 
 
 def spec_path(name_or_path) -> Path:
@@ -610,7 +611,8 @@ def _worker(conn, parent):
         if task is None:
             return
         try:
-            conn.send(("ok", run_chunk(*task)))
+            fn, a = task
+            conn.send(("ok", fn(*a)))
         except BaseException as e:      # noqa: BLE001 - the parent raises it
             err = e if isinstance(e, Exception) else RuntimeError(f"{type(e).__name__} in a sweep worker")
             try:
@@ -634,8 +636,8 @@ def _die_with_parent(parent):
         pass
 
 
-def _run_pool(workers, args, chunks, take):
-    """Run the chunks on `workers` forked processes, each fed one chunk at a time through a
+def _run_pool(workers, args, chunks, take, fn=None):
+    """Run fn(*args, chunk) (default: run_chunk) for the chunks on `workers` forked processes, each fed one chunk at a time through a
     pipe. No threads and no queues: on Ctrl-C, SIGTERM or an error the workers are ended at
     once (SIGTERM, then SIGKILL after 1 s) and joined, so nothing is left running and
     nothing waits at exit."""
@@ -645,6 +647,7 @@ def _run_pool(workers, args, chunks, take):
     procs, conns, busy = [], [], {}
     pending = list(reversed(chunks))
     from .outputs import signals_held
+    fn = run_chunk if fn is None else fn
     died = EnvironmentFailure("a sweep worker process died (killed, or out of memory); the finished rows are kept")
     try:
         with signals_held():            # Ctrl-C waits until every worker is forked and has its handlers
@@ -657,7 +660,7 @@ def _run_pool(workers, args, chunks, take):
                 conns.append(a)
         for c in conns:
             if pending:
-                _send(c, (*args, pending.pop()), died)
+                _send(c, (fn, (*args, pending.pop())), died)
                 busy[c] = True
         while busy:
             for c in wait(list(busy)):
@@ -673,7 +676,7 @@ def _run_pool(workers, args, chunks, take):
                     raise msg[1]
                 take(msg[1])
                 if pending:
-                    _send(c, (*args, pending.pop()), died)
+                    _send(c, (fn, (*args, pending.pop())), died)
                 else:
                     del busy[c]
                     _send(c, None, died)
@@ -716,11 +719,12 @@ def _dask_client(address):
         raise SpecError(f"compare sweep --scheduler {address}: cannot reach the Dask scheduler ({e})") from None
 
 
-def _run_dask(client, args, chunks, take):
+def _run_dask(client, args, chunks, take, fn=None, close=True):
     from dask.distributed import as_completed
+    fn = run_chunk if fn is None else fn
     futs = []
     try:
-        futs = [client.submit(run_chunk, *args, c, pure=False) for c in chunks]
+        futs = [client.submit(fn, *args, c, pure=False) for c in chunks]
         for f in as_completed(futs):
             take(f.result())
     finally:
@@ -728,4 +732,5 @@ def _run_dask(client, args, chunks, take):
             client.cancel(futs, force=True)
         except Exception:               # noqa: BLE001 - the scheduler may be gone already
             pass
-        client.close(timeout=2)
+        if close:
+            client.close(timeout=2)
