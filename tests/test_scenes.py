@@ -6,7 +6,7 @@ import pytest
 import radial
 from radial.scene import SCHEMA, SceneError, load_scene, scene_names
 
-SHIPPED = ["sand-404", "sand-230", "schooner", "sedan", "pre-schooner-2"]
+SHIPPED = ["sand-404", "sand-230", "schooner", "sedan", "pre-schooner-2", "teapot-ess", "jangle-uncle", "chagan"]
 
 
 def test_shipped_scenes_exist():
