@@ -115,7 +115,7 @@ def calibration_names():
 
 def calibration_spec_path(name_or_path) -> Path:
     p = Path(name_or_path)
-    if p.exists() or p.suffix == ".toml":
+    if p.is_file() or p.suffix == ".toml":        # a folder of that name (an output folder) is not a spec
         return p
     from importlib import resources
     q = resources.files("compare").joinpath("studies", f"{name_or_path}.toml")
@@ -418,14 +418,17 @@ def least_squares_fit(spec, evaluate, max_nfev=None):
 
 
 def one_sigma(spec, fit):
-    """{key: [low, high]} one-sigma intervals of the fitted keys (None without a covariance)."""
+    """{key: [low, high]} one-sigma intervals of the fitted keys, cut at the bounds (None
+    without a covariance)."""
     if fit.covariance is None:
         return None
     out = {}
     for i, k in enumerate(spec.keys):
         sd = math.sqrt(max(fit.covariance[i, i], 0.0))
         q = spec.to_q(k, fit.x[k])
-        out[k] = [10 ** (q - sd), 10 ** (q + sd)] if spec.fit[k]["log"] else [q - sd, q + sd]
+        lo, hi = (10 ** (q - sd), 10 ** (q + sd)) if spec.fit[k]["log"] else (q - sd, q + sd)
+        r = spec.fit[k]
+        out[k] = [max(lo, r["low"]), min(hi, r["high"])]        # cut at the bounds (the fit's box)
     return out
 
 
@@ -618,6 +621,7 @@ def _figure(spec, fit, prof, folder):
             if spec.fit[k]["log"]:
                 a.set_xscale("log")
         a.axvline(fit.x[k], color="tab:red", lw=0.8)
+        a.tick_params(axis="x", which="both", labelsize=7, rotation=30)
         a.set_xlabel(k)
         a.set_ylabel("objective 0.5 |r|^2")
         a.set_title("objective along the key through the optimum", fontsize=9)

@@ -110,7 +110,7 @@ def study_names():
 def spec_path(name_or_path) -> Path:
     """A spec by path, or a shipped study by name."""
     p = Path(name_or_path)
-    if p.exists() or p.suffix == ".toml":
+    if p.is_file() or p.suffix == ".toml":        # a folder of that name (an output folder) is not a spec
         return p
     from importlib import resources
     q = resources.files("compare").joinpath("studies", f"{name_or_path}.toml")

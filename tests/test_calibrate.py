@@ -178,6 +178,7 @@ def test_a_users_file_in_calibrated_is_never_touched(tmp_path):
 def test_the_shipped_sand_calibration_reproduces_the_shipped_scenes(tmp_path):
     """calibrate-sand refits mu and theta0 to the paper's calculated R+/H: the shipped sand
     scenes' values (rounded from scripts/calibrate_sand.py's optimum) within 2%."""
+    (tmp_path / "calibrate-sand").mkdir()        # a folder of the spec's name is not the spec (it once was)
     r = run_cli(["calibrate", "calibrate-sand", "--out", str(tmp_path / "sand")], tmp_path)
     assert r.returncode == 0, r.stderr
     doc = json.loads((tmp_path / "sand" / "calibration.json").read_text())
