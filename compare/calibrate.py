@@ -259,8 +259,11 @@ def _bounds(where, key, val):
 
 def evaluate_chunk(model, cells, resolution, target, items):
     """Run the model on [(tag, scene dict, path, {key: value})]; returns [(tag, value,
-    outcome, wall)]. A crater the model does not make (a camouflet) counts as radius 0.
+    outcome, wall, extra)], extra holding R+, R_final and the cone's depth
+    (radial.ballistics.cone_depth). A crater the model does not make (a camouflet) counts as
+    radius 0.
     Module-level so that process pools and Dask can ship it."""
+    from radial.ballistics import cone_depth
     from radial.scene import scene_from_dict
 
     from .names import radial_scene
@@ -276,10 +279,15 @@ def evaluate_chunk(model, cells, resolution, target, items):
                 raise KeyboardInterrupt from None
         else:
             r = radial.solve(radial_scene(s, model) if model != "radial" else s, cells)
+        wall = _time.perf_counter() - t0
         v = float(getattr(r, target))
         if r.outcome != "ejection" or not math.isfinite(v):
             v = 0.0
-        out.append((tag, v, r.outcome, _time.perf_counter() - t0))
+        crater = r.outcome == "ejection"
+        extra = {"crater_radius": float(r.crater_radius) if crater else 0.0,
+                 "crater_radius_final": float(r.crater_radius_final) if crater else 0.0,
+                 "cone_depth": float(cone_depth(r, s["charge.depth"])) if crater else 0.0}
+        out.append((tag, v, r.outcome, wall, extra))
     return out
 
 
@@ -312,8 +320,8 @@ class _Evaluator:
             args = (self.spec.model, self.spec.cells, self.spec.resolution, self.spec.target)
 
             def take(result):
-                for tag, v, oc, w in result:
-                    got[tag] = (v, oc, w)
+                for tag, v, oc, w, extra in result:
+                    got[tag] = (v, oc, w, extra)
             # the radial model's evaluations take milliseconds: a pool's forks cost more than they
             # save (sand, 64 evaluations: 33.6 s on 2 processes, 1.5 s in this one), so by
             # default it runs here; fem2d's take a minute, and run on the CPUs this process may use
@@ -329,7 +337,8 @@ class _Evaluator:
             for k, x in todo:
                 rec = {"x": x, "values": [got[(k, j)][0] for j in range(len(self.dicts))],
                        "outcomes": [got[(k, j)][1] for j in range(len(self.dicts))],
-                       "walls": [got[(k, j)][2] for j in range(len(self.dicts))]}
+                       "walls": [got[(k, j)][2] for j in range(len(self.dicts))],
+                       "extras": [got[(k, j)][3] for j in range(len(self.dicts))]}
                 self.cache[k] = rec
                 self.order.append(k)
             self.ran += len(todo)
@@ -557,6 +566,8 @@ def _document(spec, fit, prof, ev, wall, version):
                           "relative_error": float(fit.values[i] / spec.observed[i] - 1.0),
                           "residual": float(fit.residuals[i]),
                           "outcome": ev.cache[_key(fit.x)]["outcomes"][i],
+                          "cone_depth": (ev.cache[_key(fit.x)].get("extras") or [{}] * len(spec.scenes))[i].get("cone_depth"),
+                          "observed_depth": s["observed.crater_depth"],
                           "band": None if fit.bands is None else [float(fit.values[i] - fit.bands[i]),
                                                                   float(fit.values[i] + fit.bands[i])],
                           "band_sigma": None if fit.bands is None else float(fit.bands[i])}

@@ -32,7 +32,7 @@ import numpy as np
 
 __all__ = ["BallisticResult", "ejection_margin", "flight_distance", "crater_from_margin",
            "slope_corrected_radius", "heap_from_segments", "heap_from_particles", "ballistic_stage",
-           "final_ground"]
+           "final_ground", "cone_depth"]
 
 
 def ejection_margin(z, w, g):
@@ -99,6 +99,17 @@ def slope_corrected_radius(H, theta_plus, friction):
     return H * tp, False
 
 
+def cone_depth(result, H):
+    """The depth [m] of the crater that final_ground draws: the cone's apex at the charge
+    depth H, or, where the slope correction applied, the slumped cone of the same volume,
+    H^3 tan^2(theta+) / R_final^2 (READING.md). A true-crater depth: neither model has the
+    fallback that makes the observed (apparent) crater shallower. 0 without a crater."""
+    Rf = result.crater_radius_final
+    if not Rf > 0:
+        return 0.0
+    return H ** 3 * math.tan(result.theta_plus) ** 2 / Rf ** 2 if result.slope_corrected else H
+
+
 def final_ground(result, H, n=200):
     """The ground after the crater forms, (x, z): the cone of radius R_final with its apex at
     the charge depth or, where the slope correction applied, the slumped cone of the same
@@ -107,7 +118,7 @@ def final_ground(result, H, n=200):
     Rf = result.crater_radius_final
     xs_in = np.linspace(0.0, Rf, n // 2) if Rf > 0 else np.zeros(0)
     if Rf > 0:
-        D = H ** 3 * math.tan(result.theta_plus) ** 2 / Rf ** 2 if result.slope_corrected else H
+        D = cone_depth(result, H)
         z_in = -D * (1.0 - xs_in / Rf)
     else:
         z_in = np.zeros(0)

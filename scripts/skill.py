@@ -51,8 +51,8 @@ def run_points(model, items, workers, target="crater_radius_final"):
     got = {}
 
     def take(res):
-        for tag, v, oc, w in res:
-            got[tag] = (v, oc, w)
+        for tag, v, oc, w, extra in res:
+            got[tag] = (v, oc, w, extra)
     if model == "fem2d" and workers > 1 and len(packed) > 1:
         _run_pool(workers, args, packed, take, fn=evaluate_chunk)
     else:
@@ -81,14 +81,16 @@ def field(out, models, workers):
         got = run_points(spec.model, items, workers)
         t_pred = sum(g[2] for (n, tag), g in got.items() if tag == "best")
         rows[m] = {"fitted": {key: a}, "one_sigma": {key: [lo, hi]}, "calibration_time": t_cal,
+                   "train": doc["scenes"][FIELD_TRAIN],
                    "calibration_wall": time.perf_counter() - t0 - (time.perf_counter() - t1),
                    "prediction_time": t_pred, "events": {}}
         for name in FIELD_TEST:
             obs = radial.load_scene(name)["observed.crater_radius"]
-            v, oc, w = got[(name, "best")]
+            v, oc, w, extra = got[(name, "best")]
             band = sorted([got[(name, "lo")][0], got[(name, "hi")][0]])
             rows[m]["events"][name] = {"observed": obs, "model": v, "outcome": oc, "error": v / obs - 1,
-                                       "band": band, "wall": w}
+                                       "band": band, "wall": w, "cone_depth": extra["cone_depth"],
+                                       "observed_depth": radial.load_scene(name)["observed.crater_depth"]}
         print(f"field, {m}: alpha = {a:.4f} ({lo:.4f} to {hi:.4f}); calibration {t_cal:.1f} s of model time, "
               f"predictions {t_pred:.1f} s", file=sys.stderr)
     base = {}
@@ -133,7 +135,7 @@ def sand(models, workers):
             s_test = radial.load_scene(test)
             st = s_test.replace(**fixed) if fixed else s_test
             got = run_points(spec.model, [(test, st, fit.x)], workers, target="crater_radius")
-            v, oc, w = got[test]
+            v, oc, w, _ = got[test]
             obs = s_test["observed.crater_radius"]
             rows[m]["folds"][f"{train} -> {test}"] = {
                 "mu": fit.x["medium.shear_modulus"], "train_error": float(fit.values[0] / s_train["observed.crater_radius"] - 1),
@@ -177,6 +179,16 @@ def tables(result):
                  + f" | {100 * np.mean(errs):.0f}% | - | - |")
     L.append("| observed | | " + " | ".join(f"{radial.load_scene(n)['observed.crater_radius']:g} m" for n in FIELD_TEST)
              + " | | | |")
+    L += ["", "### Depth: the models' cone depth against the observed (apparent) depth", "",
+          "| model | " + " | ".join((FIELD_TRAIN + " (training)",) + FIELD_TEST) + " |", "|---" * (len(FIELD_TEST) + 2) + "|"]
+    for m, r in result["field"]["models"].items():
+        cells = []
+        for n, e in [(FIELD_TRAIN, r["train"])] + [(n, r["events"][n]) for n in FIELD_TEST]:
+            d, o = e.get("cone_depth"), e.get("observed_depth")
+            cells.append("-" if d is None else (f"{d:.0f} m ({pct(d / o - 1)})" if d > 0 and o else "no crater"))
+        L.append(f"| {MODEL_LABELS.get(m, m)} | " + " | ".join(cells) + " |")
+    L.append("| observed | " + " | ".join(f"{radial.load_scene(n)['observed.crater_depth']:g} m"
+                                         for n in (FIELD_TRAIN,) + FIELD_TEST) + " |")
     if "sand" in result:
         folds = list(next(iter(result["sand"]["models"].values()))["folds"])
         L += ["", "### Sand: one row of Table 1 left out (mu fitted to the other's measured R+/H)", "",

@@ -195,3 +195,50 @@ def test_spec_loads_with_defaults(tmp_path):
     assert s.model == "radial" and s.keys == ["medium.shear_modulus", "model.theta_max_deg"]
     assert s.coordinates() == ["log10 medium.shear_modulus", "model.theta_max_deg"]
     assert os.path.basename(s.path) == "syn.toml"
+
+
+@pytest.mark.parametrize("name", ["schooner", "sand-404", "teapot-ess"])
+def test_cone_depth_keeps_the_cone_volume(name):
+    """radial.ballistics.cone_depth: the slumped cone holds the intermediate crater's volume,
+    pi R+^2 H / 3 = pi R_final^2 D / 3; where nothing slumps its depth is H."""
+    from radial.ballistics import cone_depth
+    s = radial.load_scene(name)
+    r = radial.solve(s, 200)
+    H = s["charge.depth"]
+    D = cone_depth(r, H)
+    if r.slope_corrected:
+        assert D < H and r.crater_radius_final > r.crater_radius
+        assert r.crater_radius_final ** 2 * D == pytest.approx(r.crater_radius ** 2 * H, rel=1e-12)
+    else:
+        assert D == H
+
+
+def test_ctrl_c_keeps_the_evaluations_and_the_rerun_ends_at_the_same_fit(tmp_path):
+    """A real SIGINT to the `compare calibrate` program on a process pool (each batch a fork:
+    the run takes tens of seconds): exit 130, one line saying how many evaluations were
+    kept, no worker left; the same command again finishes at the fit of an uninterrupted run."""
+    import signal
+    import time
+    p = synthetic_spec(tmp_path)
+    whole = run_calibration(p, tmp_path / "whole", workers=1, echo=quiet)
+    exe = os.path.join(os.path.dirname(sys.executable), "compare")
+    args = [exe, "calibrate", str(p), "--out", str(tmp_path / "cut"), "--workers", "2"]
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    t0 = time.monotonic()
+    while not (tmp_path / "cut" / "evaluations.json").exists():
+        assert proc.poll() is None and time.monotonic() - t0 < 120, proc.communicate()
+        time.sleep(0.1)
+    time.sleep(1.0)
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err, (proc.returncode, err)
+    assert "interrupted" in err and "evaluation(s) kept in evaluations.json" in err, err
+    kept = len(json.loads((tmp_path / "cut" / "evaluations.json").read_text())["evaluations"])
+    assert 0 < kept < whole["evaluation_count"]
+    assert not (tmp_path / "cut" / "calibration.json").exists()
+    r = subprocess.run(args[:-2] + ["--workers", "1"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((tmp_path / "cut" / "calibration.json").read_text())
+    assert doc["best"] == whole["best"]
+    assert f"{kept} evaluation(s) already" in r.stdout
