@@ -55,7 +55,7 @@ __all__ = ["CalibrationSpec", "load_calibration_spec", "run_calibration", "least
 
 TARGETS = ("crater_radius", "crater_radius_final")
 SPEC_KEYS = ("title", "models", "cells", "resolution", "scenes", "target", "sigma", "set", "fit", "observed",
-             "observed_source", "profile_points", "max_evaluations", "step")
+             "observed_source", "profile_points", "max_evaluations", "step", "xtol")
 # keys fem2d does not use: fitting them would fit nothing
 FEM2D_UNUSED = ("model.theta_max_deg", "model.variant")
 # the difference step in the unit box: the radial model's R+ carries a discretisation noise of
@@ -63,17 +63,21 @@ FEM2D_UNUSED = ("model.theta_max_deg", "model.variant")
 # 0.01 deg in theta0 change R+ by 0.3e-4 to 1.4e-4 H), so a step of 1e-3 gave Jacobians of
 # noise and stalled the fit; 0.02 of the bounds' span changes R+ by about 100 x the noise
 STEP = 0.02
+# outcomes that are answers: a crater, or none (radius 0); any other outcome (timeout, failed,
+# step_limit) is a failure of the run, never taken for "no crater" at the optimum and never
+# kept for a later run to take up
+ANSWERS = ("ejection", "camouflet", "fallback")
 
 
 class CalibrationSpec:
     """A parsed, checked calibration spec."""
 
     def __init__(self, path, model, cells, resolution, scenes, target, sigma, fixed, fit, observed,
-                 observed_source, profile_points, max_evaluations, step=STEP):
+                 observed_source, profile_points, max_evaluations, step=STEP, xtol=1e-10):
         self.path, self.model, self.cells, self.resolution = path, model, cells, resolution
         self.scenes, self.target, self.sigma, self.fixed, self.fit = scenes, target, sigma, fixed, fit
         self.observed, self.observed_source = observed, observed_source
-        self.profile_points, self.max_evaluations, self.step = profile_points, max_evaluations, step
+        self.profile_points, self.max_evaluations, self.step, self.xtol = profile_points, max_evaluations, step, xtol
         self.keys = list(fit)
         self.fingerprint = hashlib.sha256(json.dumps(
             {"scenes": [s.to_dict() for s in scenes], "model": model, "cells": cells, "resolution": resolution,
@@ -104,6 +108,18 @@ class CalibrationSpec:
         """d q / d u for each key."""
         return np.array([(math.log10(self.fit[k]["high"]) - math.log10(self.fit[k]["low"])) if self.fit[k]["log"]
                          else self.fit[k]["high"] - self.fit[k]["low"] for k in self.keys])
+
+
+def model_code() -> str:
+    """A hash of the models' source (radial/*.py, fem2d/*.py): kept evaluations made by other
+    code are not taken up."""
+    import fem2d
+    h = hashlib.sha256()
+    for pkg in (radial, fem2d):
+        for f in sorted(Path(pkg.__file__).parent.glob("*.py")):
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def calibration_names():
@@ -147,6 +163,8 @@ def load_calibration_spec(path) -> CalibrationSpec:
             close = difflib.get_close_matches(k, SPEC_KEYS, n=1)
             raise SpecError(f"{where}: unknown key {k!r}" + (f" (did you mean {close[0]!r}?)" if close else "")
                             + f"; the keys are {', '.join(SPEC_KEYS)}")
+    if not isinstance(raw.get("title", ""), str):
+        raise SpecError(f"{where}: key 'title' must be a string")
     models = raw.get("models", ["radial"])
     if not isinstance(models, list) or not models or any(m not in MODELS for m in models):
         raise SpecError(f"{where}: key 'models' = {models!r}: it must be a list of one name from {', '.join(MODELS)}")
@@ -165,9 +183,9 @@ def load_calibration_spec(path) -> CalibrationSpec:
     if target not in TARGETS:
         raise SpecError(f"{where}: key 'target' = {target!r}: it must be one of {', '.join(TARGETS)}")
     sigma = raw.get("sigma")
-    if sigma is not None and not (_num(sigma) and 0 < sigma < 1):
-        raise SpecError(f"{where}: key 'sigma' = {sigma!r}: it must be a number in (0, 1), the observations' "
-                        "relative one-sigma error")
+    if sigma is not None and not (_num(sigma) and 1e-6 <= sigma < 1):
+        raise SpecError(f"{where}: key 'sigma' = {sigma!r}: it must be a number from 1e-6 to below 1, the "
+                        "observations' relative one-sigma error")
     pp = raw.get("profile_points", 9)
     if isinstance(pp, bool) or not isinstance(pp, int) or not (pp == 0 or 3 <= pp <= 41):
         raise SpecError(f"{where}: key 'profile_points' = {pp!r}: it must be 0 (no profile of the objective) "
@@ -176,6 +194,10 @@ def load_calibration_spec(path) -> CalibrationSpec:
     if not (_num(step) and 1e-6 <= step <= 0.2):
         raise SpecError(f"{where}: key 'step' = {step!r}: it must be a number from 1e-6 to 0.2 (the difference "
                         "step, as a fraction of each key's bounds)")
+    xtol = raw.get("xtol", 1e-10)
+    if not (_num(xtol) and 1e-15 <= xtol <= 0.1):
+        raise SpecError(f"{where}: key 'xtol' = {xtol!r}: it must be a number from 1e-15 to 0.1 (the fit stops when a "
+                        "step moves the keys by less than this, as a fraction of their bounds)")
     me = raw.get("max_evaluations", 200)
     if isinstance(me, bool) or not isinstance(me, int) or not 1 <= me <= 100000:
         raise SpecError(f"{where}: key 'max_evaluations' = {me!r}: it must be an integer from 1 to 100000")
@@ -224,8 +246,9 @@ def load_calibration_spec(path) -> CalibrationSpec:
         if o is None:
             raise SpecError(f"{where}: scene {s.name!r} has no observed.crater_radius (and the spec's [observed] "
                             "table gives none): a calibration needs an observed crater radius for every scene")
-        if not _num(o) or o <= 0:
-            raise SpecError(f"{where}: key 'observed.\"{s.name}\"' = {o!r}: it must be a crater radius > 0 [m]")
+        if not _num(o) or o < 1e-6:
+            raise SpecError(f"{where}: key 'observed.\"{s.name}\"' = {o!r}: it must be a crater radius of at least "
+                            "1e-6 m")
         scenes.append(s)
         observed.append(float(o))
     if len({s.name for s in scenes}) < len(scenes):
@@ -234,7 +257,7 @@ def load_calibration_spec(path) -> CalibrationSpec:
         if k not in {s.name for s in scenes} and k not in names:
             raise SpecError(f"{where}: key 'observed.\"{k}\"': no scene of that name in 'scenes'")
     return CalibrationSpec(where, model, cells, resolution, scenes, target, sigma, dict(fixed), fit,
-                           observed, osrc, pp, me, float(step))
+                           observed, osrc, pp, me, float(step), float(xtol))
 
 
 def _bounds(where, key, val):
@@ -243,16 +266,29 @@ def _bounds(where, key, val):
         close = difflib.get_close_matches(key, sorted(_KEYS), n=1)
         raise SpecError(f"{where}: key 'fit.\"{key}\"': {key!r} is not a numeric scene key"
                         + (f" (did you mean {close[0]!r}?)" if close else "") + "; docs/scene-format.md lists them")
+    if key.startswith("observed."):
+        raise SpecError(f"{where}: key 'fit.\"{key}\"': an observation is not a model parameter; fit a key of "
+                        "[charge], [medium], [ambient] or [model]")
     bad = (f"{where}: key 'fit.\"{key}\"' = {val!r}: it must be [low, high] or {{low = .., high = .., log = true|false}}"
            " with low < high")
     if isinstance(val, list) and len(val) == 2 and all(_num(x) for x in val) and val[0] < val[1]:
-        return dict(low=float(val[0]), high=float(val[1]), log=False)
-    if isinstance(val, dict) and {"low", "high"} <= set(val) <= {"low", "high", "log"} and _num(val["low"]) \
+        r = dict(low=float(val[0]), high=float(val[1]), log=False)
+    elif isinstance(val, dict) and {"low", "high"} <= set(val) <= {"low", "high", "log"} and _num(val["low"]) \
             and _num(val["high"]) and val["low"] < val["high"] and isinstance(val.get("log", False), bool):
         if val.get("log") and val["low"] <= 0:
             raise SpecError(f"{where}: key 'fit.\"{key}\"': a log-scaled key needs low > 0 (it is {val['low']!r})")
-        return dict(low=float(val["low"]), high=float(val["high"]), log=bool(val.get("log", False)))
-    raise SpecError(bad)
+        r = dict(low=float(val["low"]), high=float(val["high"]), log=bool(val.get("log", False)))
+    else:
+        raise SpecError(bad)
+    if r["log"]:
+        decades = math.log10(r["high"]) - math.log10(r["low"])
+        if not 1e-6 <= decades <= 12:
+            raise SpecError(f"{where}: key 'fit.\"{key}\"' = {val!r}: a log-scaled box must span 1e-6 to 12 decades "
+                            f"(this one spans {decades:.3g})")
+    elif not r["high"] - r["low"] >= 1e-6 * max(abs(r["low"]), abs(r["high"])):
+        raise SpecError(f"{where}: key 'fit.\"{key}\"' = {val!r}: the box is too narrow to fit in (high - low must be "
+                        "at least 1e-6 of the larger bound)")
+    return r
 
 
 # -- evaluating ------------------------------------------------------------------------------
@@ -359,11 +395,15 @@ class FitResult:
 
 def least_squares_fit(spec, evaluate, max_nfev=None):
     """Fit spec.fit's keys: evaluate(list of {key: value}) -> array (points, scenes) of model
-    values. Returns a FitResult."""
+    values. Two passes of least_squares from the box's middle: with the spec's difference
+    step, then from that optimum with a step ten times smaller (kept if it lowers the
+    objective; it recovers the fits that a coarse step stalls in a wide box). Returns a
+    FitResult."""
     from scipy.optimize import least_squares
     obs = np.asarray(spec.observed, float)
     sig = spec.sigma or 1.0
     n = len(spec.keys)
+    budget = max_nfev or spec.max_evaluations
 
     def resid(values):
         return (values / obs - 1.0) / sig
@@ -371,19 +411,18 @@ def least_squares_fit(spec, evaluate, max_nfev=None):
     def fun(u):
         return resid(evaluate([spec.from_u(u)])[0])
 
-    h0 = spec.step
+    def forward_jac(h0):
+        def jac(u):
+            """Forward differences (backward at the upper bound), the points evaluated together."""
+            h = np.array([h0 if ui + h0 <= 1.0 else -h0 for ui in u])
+            pts = [spec.from_u(u)] + [spec.from_u(u + h[i] * np.eye(n)[i]) for i in range(n)]
+            v = resid(evaluate(pts))
+            return ((v[1:] - v[0]) / h[:, None]).T
+        return jac
 
-    def jac(u):
-        """Forward differences (backward at the upper bound), the points evaluated together."""
-        h = np.array([h0 if ui + h0 <= 1.0 else -h0 for ui in u])
-        pts = [spec.from_u(u)] + [spec.from_u(u + h[i] * np.eye(n)[i]) for i in range(n)]
-        v = resid(evaluate(pts))
-        return ((v[1:] - v[0]) / h[:, None]).T
-
-    def central_jac(u):
+    def central_jac(u, h0):
         """Central differences where the bounds allow (for the covariance: second order)."""
-        cols = []
-        pts = []
+        cols, pts = [], []
         for i in range(n):
             lo, hi = max(u[i] - h0, 0.0), min(u[i] + h0, 1.0)
             a, b = u.copy(), u.copy()
@@ -393,15 +432,25 @@ def least_squares_fit(spec, evaluate, max_nfev=None):
         v = resid(evaluate(pts))
         return np.array([(v[2 * i + 1] - v[2 * i]) / cols[i] for i in range(n)]).T
 
+    def solve(u0, h0, nfev):
+        return least_squares(fun, u0, jac=forward_jac(h0), bounds=(np.zeros(n), np.ones(n)), method="trf",
+                             x_scale=1.0, xtol=spec.xtol, ftol=1e-12, gtol=1e-12, max_nfev=nfev)
+
     u0 = np.full(n, 0.5)
-    sol = least_squares(fun, u0, jac=jac, bounds=(np.zeros(n), np.ones(n)), method="trf", x_scale=1.0,
-                        xtol=1e-10, ftol=1e-12, gtol=1e-12, max_nfev=max_nfev or spec.max_evaluations)
+    sol = solve(u0, spec.step, budget)
+    h_final, passes, nfev = spec.step, 1, int(sol.nfev)
+    if budget - nfev >= 3 and sol.cost > 0:
+        polish = solve(np.clip(sol.x, 0.0, 1.0), spec.step / 10, budget - nfev)
+        nfev += int(polish.nfev)
+        if polish.cost <= sol.cost:
+            sol, h_final, passes = polish, spec.step / 10, 2
     u = np.clip(sol.x, 0.0, 1.0)
     x = spec.from_u(u)
     values = evaluate([x])[0]
     r = resid(values)
-    Jq = central_jac(u) / spec.q_span()[None, :]      # d r / d q
+    Jq = central_jac(u, h_final) / spec.q_span()[None, :]      # d r / d q
     m = len(obs)
+    at_bound = [bool(sol.active_mask[i] != 0 or u[i] <= 1e-6 or u[i] >= 1 - 1e-6) for i in range(n)]
     cov, why, s2 = None, None, None
     if spec.sigma is not None:
         s2 = 1.0
@@ -412,7 +461,7 @@ def least_squares_fit(spec, evaluate, max_nfev=None):
                "uncertain the observations are (give sigma, the observations' relative error)")
     if s2 is not None:
         JtJ = Jq.T @ Jq
-        if np.linalg.matrix_rank(JtJ, tol=1e-12 * max(1.0, np.abs(JtJ).max())) < n:
+        if not np.all(np.isfinite(JtJ)) or np.linalg.matrix_rank(JtJ, tol=1e-12 * max(1.0, np.abs(JtJ).max())) < n:
             why = "J^T J is singular at the optimum: the observations do not pin every key (a key without effect?)"
         else:
             cov = s2 * np.linalg.inv(JtJ)
@@ -420,10 +469,15 @@ def least_squares_fit(spec, evaluate, max_nfev=None):
     if cov is not None:
         g = Jq * (obs * sig)[:, None]                 # d v / d q
         bands = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", g, cov, g), 0.0))
+    chi2 = float(r @ r) if spec.sigma is not None else None
+    p_value = None
+    if chi2 is not None and m > n:
+        from scipy.stats import chi2 as _chi2
+        p_value = float(_chi2.sf(chi2, m - n))
     return FitResult(u=u, x=x, values=values, residuals=r, cost=float(0.5 * r @ r), jacobian=Jq, s2=s2,
                      covariance=cov, why_no_covariance=why, bands=bands, status=int(sol.status),
-                     message=str(sol.message), nfev=int(sol.nfev), njev=int(sol.njev or 0),
-                     at_bound=[bool(ui <= 1e-9 or ui >= 1 - 1e-9) for ui in u])
+                     message=str(sol.message), nfev=nfev, converged=bool(sol.status > 0), passes=passes,
+                     step=h_final, at_bound=at_bound, chi2=chi2, dof=m - n, p_value=p_value)
 
 
 def one_sigma(spec, fit):
@@ -481,32 +535,56 @@ def run_calibration(spec, out, *, workers=None, scheduler=None, force=False, ech
         spec = load_calibration_spec(spec)
     res = check_out_path(out)
     claim(res, "calibrate", Path(out), force)
-    kept = {}
+    from .outputs import OutputError
+    kept, notes, fresh = {}, [], False
+    code = model_code()
+    ev_path = Path(out) / "evaluations.json"
     if (res / "evaluations.json").exists():
         try:
-            meta = json.loads((res / "evaluations.json").read_text())
-        except (OSError, ValueError):
-            meta = {}
-        if meta.get("fingerprint") == spec.fingerprint:
-            kept = {_key(e["x"]): e for e in meta.get("evaluations", [])
-                    if isinstance(e, dict) and {"x", "values", "outcomes", "walls"} <= set(e)
-                    and len(e["values"]) == len(spec.scenes)}
-        elif not force:
-            raise SpecError(f"{Path(out) / 'evaluations.json'}: it holds the evaluations of another calibration "
-                            f"(spec {meta.get('spec', '?')}); give another --out, or --force to start afresh there")
+            meta = json.loads((res / "evaluations.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError, UnicodeDecodeError):
+            meta = None
+        if not (isinstance(meta, dict) and isinstance(meta.get("fingerprint"), str)
+                and isinstance(meta.get("evaluations"), list)):
+            raise OutputError(f"{ev_path}: not the evaluations of a calibration (compare calibrate did not write it, "
+                              "or it was changed beyond reading); compare never replaces it: give another --out")
+        if meta["fingerprint"] != spec.fingerprint:
+            if not force:
+                raise SpecError(f"{ev_path}: it holds the evaluations of another calibration (spec "
+                                f"{meta.get('spec', '?')}); give another --out, or --force to start afresh there")
+            fresh = True
+        elif meta.get("code") != code:
+            notes.append(f"note: {ev_path}: {len(meta['evaluations'])} evaluation(s) of other model code are not taken "
+                         "up: all are run again")
+        else:
+            good = [e for e in meta["evaluations"] if _valid_record(e, spec)]
+            bad = len(meta["evaluations"]) - len(good)
+            if bad:
+                notes.append(f"note: {ev_path}: {bad} evaluation(s) unreadable, not this calibration's, or of a failed "
+                             "run: they are run again")
+            kept = {_key(e["x"]): e for e in good}
     client = _dask_client(scheduler) if scheduler else None
     folder = InPlace(out, "calibrate", force=force)
     shown = folder.shown
+    if fresh:                                 # --force on another calibration's folder: none of its results stay
+        for name in ("calibration.json", "report.md", "calibration.png", "evaluations.json"):
+            folder.remove(name)
+        if (folder / "calibrated").is_dir():
+            sub = InPlace(Path(out) / "calibrated", "calibrate", force=True)
+            for name in sorted(sub.files):
+                sub.remove(name)
+    for line in notes:
+        echo(line)
     echo(f"calibrate {spec.name}: {spec.model} on {len(spec.scenes)} scene(s) ({', '.join(s.name for s in spec.scenes)}), "
          f"fitting {', '.join(spec.keys)} to the observed {spec.target}; {len(kept)} evaluation(s) already in "
-         f"{Path(out) / 'evaluations.json'}")
+         f"{ev_path}")
     t0 = _time.perf_counter()
     last = [0.0]
 
     def save(force_=False):
         if not force_ and _time.perf_counter() - last[0] < 2.0:
             return
-        folder.write_json("evaluations.json", {"spec": spec.path, "fingerprint": spec.fingerprint,
+        folder.write_json("evaluations.json", {"spec": spec.path, "fingerprint": spec.fingerprint, "code": code,
                                                 "evaluations": [ev.cache[k] for k in ev.order]})
         last[0] = _time.perf_counter()
 
@@ -548,14 +626,37 @@ def run_calibration(spec, out, *, workers=None, scheduler=None, force=False, ech
     save(force_=True)
     wall = _time.perf_counter() - t0
     doc = _document(spec, fit, prof, ev, wall, code_version())
-    _write_calibrated(spec, fit, out, force)
-    folder.register("calibrated")
+    if doc["ok"]:
+        _write_calibrated(spec, fit, out, force)
+        folder.register("calibrated")
     folder.write_json("calibration.json", doc)
     _figure(spec, fit, prof, folder)
     folder.write_text("report.md", report_text(doc))
-    echo(f"wrote {shown}: calibration.json, report.md, calibration.png, calibrated/ "
-         f"({ev.ran} evaluation(s) run, {len(ev.order)} in all, {wall:.1f} s)")
+    for w in doc["warnings"]:
+        echo(f"warning: {w}")
+    echo(f"wrote {shown}: calibration.json, report.md, calibration.png" + (", calibrated/" if doc["ok"] else "")
+         + f" ({ev.ran} evaluation(s) run, {len(ev.order)} in all, {wall:.1f} s)")
+    if not doc["ok"]:
+        print(f"{shown}: the calibration failed: {'; '.join(doc['problems'])} (no calibrated scenes written)",
+              file=sys.stderr)
     return doc
+
+
+def _valid_record(e, spec):
+    """A kept evaluation that can be taken up: this spec's keys with finite values, a finite
+    value >= 0 and an answer (not a failed run) for every scene."""
+    try:
+        if not (isinstance(e, dict) and isinstance(e.get("x"), dict) and sorted(e["x"]) == sorted(spec.keys)):
+            return False
+        if not all(_num(v) for v in e["x"].values()):
+            return False
+        n = len(spec.scenes)
+        vals, ocs, walls = e["values"], e["outcomes"], e["walls"]
+        return (isinstance(vals, list) and len(vals) == n and all(_num(v) and v >= 0 for v in vals)
+                and isinstance(ocs, list) and len(ocs) == n and all(o in ANSWERS for o in ocs)
+                and isinstance(walls, list) and len(walls) == n and all(_num(w) for w in walls))
+    except (KeyError, TypeError):
+        return False
 
 
 def _document(spec, fit, prof, ev, wall, version):
@@ -572,7 +673,32 @@ def _document(spec, fit, prof, ev, wall, version):
                                                                   float(fit.values[i] + fit.bands[i])],
                           "band_sigma": None if fit.bands is None else float(fit.bands[i])}
     evals = [ev.cache[k] for k in ev.order]
-    return {"spec": spec.path, "fingerprint": spec.fingerprint, "model": spec.model, "cells": spec.cells,
+    outcomes = ev.cache[_key(fit.x)]["outcomes"]
+    problems, warnings = [], []
+    for s, oc in zip(spec.scenes, outcomes):
+        if oc in ("camouflet", "fallback"):
+            problems.append(f"no crater at the optimum in scene {s.name} ({oc}): the fit has no answer there "
+                            "(narrow the bounds to where the model makes a crater)")
+        elif oc not in ANSWERS:
+            problems.append(f"the model run failed at the optimum in scene {s.name} (outcome {oc})")
+    failed = sum(1 for e in evals for oc in e["outcomes"] if oc not in ANSWERS)
+    if failed:
+        warnings.append(f"{failed} model run(s) on the fit's path failed (counted as radius 0 there; not kept for "
+                        "a later run)")
+    if not fit.converged:
+        warnings.append(f"the fit stopped on its budget (max_evaluations = {spec.max_evaluations}) before its tolerance:"
+                        " " + fit.message)
+    for k, b in zip(spec.keys, fit.at_bound):
+        if b:
+            warnings.append(f"{k} ended at a bound of its box ({fit.x[k]:.6g}): the optimum may lie outside; its "
+                            "one-sigma interval is conditional on the bound")
+    if fit.p_value is not None and fit.p_value < 0.01:
+        warnings.append(f"chi^2 = {fit.chi2:.3g} for {fit.dof} degree(s) of freedom (p = {fit.p_value:.2g}): the model "
+                        "does not fit the observations within sigma, and the bands are too narrow")
+    return {"ok": not problems, "problems": problems, "warnings": warnings, "converged": fit.converged,
+            "passes": fit.passes, "step": fit.step,
+            "chi2": fit.chi2, "dof": fit.dof, "p_value": fit.p_value,
+            "spec": spec.path, "fingerprint": spec.fingerprint, "model": spec.model, "cells": spec.cells,
             "resolution": spec.resolution, "target": spec.target, "sigma": spec.sigma, "set": spec.fixed,
             "fit": spec.fit, "best": dict(fit.x), "start": spec.from_u(np.full(len(spec.keys), 0.5)),
             "at_bound": dict(zip(spec.keys, fit.at_bound)), "one_sigma": sig, "scenes": scenes,
@@ -650,15 +776,24 @@ def report_text(doc) -> str:
     for k, v in doc["best"].items():
         s = doc["one_sigma"][k] if doc["one_sigma"] else None
         lines.append(f"| {k} | {doc['start'][k]:.6g} | {v:.6g} | "
-                     + (f"{s[0]:.4g} to {s[1]:.4g}" if s else "-") + f" | {'yes' if doc['at_bound'][k] else 'no'} |")
+                     + (f"{s[0]:.4g} to {s[1]:.4g}" if s and k in s else "-") + f" | {'yes' if doc['at_bound'][k] else 'no'} |")
+    if doc["problems"]:
+        lines += ["", "**The calibration failed:** " + "; ".join(doc["problems"]) + ". No calibrated scenes were written."]
+    for w in doc["warnings"]:
+        lines += ["", f"Warning: {w}."]
+    if doc["chi2"] is not None and doc["dof"] > 0:
+        lines += ["", f"chi^2 = {doc['chi2']:.4g} for {doc['dof']} degree(s) of freedom (p = {doc['p_value']:.3g})."]
     if doc["covariance"]["matrix"] is None:
         lines += ["", f"No covariance: {doc['covariance']['why_none']}."]
+    elif len(doc["scenes"]) == len(doc["best"]):
+        lines += ["", "As many scenes as keys: the fit passes through the observations, so each scene's band is its "
+                  "own sigma; the keys' intervals are what the fit tells."]
     lines += ["", "| scene | observed [m] | model [m] | error | one-sigma band [m] | outcome |", "|---|---|---|---|---|---|"]
     for name, s in doc["scenes"].items():
         b = s["band"]
         lines.append(f"| {name} | {s['observed']:.4g} | {s['model']:.4g} | {100 * s['relative_error']:+.2f}% | "
                      + (f"{b[0]:.4g} to {b[1]:.4g}" if b else "-") + f" | {s['outcome']} |")
     lines += ["", "![residuals and the objective around the optimum](calibration.png)", "",
-              f"The calibrated scenes are in calibrated/; every evaluation, with its wall time, is in "
-              f"calibration.json (code {doc['code_version']}).", ""]
+              ("The calibrated scenes are in calibrated/; " if doc["ok"] else "")
+              + "every evaluation, with its wall time, is in calibration.json (" + ", ".join(f"{k} {v}" for k, v in doc["code_version"].items()) + ").", ""]
     return "\n".join(lines)

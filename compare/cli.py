@@ -149,12 +149,18 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+CALIBRATION_FAILED = 1        # outputs written, but no answer: a scene without a crater at the optimum
+
+
 def cmd_calibrate(args) -> int:
+    """Exit status 0 when the fit has an answer (warnings aside), 1 when it has none (a scene
+    without a crater, or a failed run, at the optimum): calibration.json and report.md say
+    why, and no calibrated scenes are written."""
     from .calibrate import calibration_spec_path, run_calibration
     path = calibration_spec_path(args.spec)
     out = args.out if args.out is not None else Path("runs") / "calibrations" / path.stem
-    run_calibration(path, out, workers=args.workers, scheduler=args.scheduler, force=args.force, echo=echo)
-    return 0
+    doc = run_calibration(path, out, workers=args.workers, scheduler=args.scheduler, force=args.force, echo=echo)
+    return 0 if doc["ok"] else CALIBRATION_FAILED
 
 
 def cmd_decompose(args) -> int:

@@ -71,18 +71,18 @@ def field(out, models, workers):
         spec = load_calibration_spec(spec_path)
         key = "charge.kinetic_fraction"
         a = doc["best"][key]
-        lo, hi = doc["one_sigma"][key]
+        lo, hi = doc["one_sigma"][key] if doc["one_sigma"] else (a, a)
         items = []
         for name in FIELD_TEST:
             s = radial.load_scene(name).replace(**spec.fixed) if spec.fixed else radial.load_scene(name)
-            for tag, val in (("best", a), ("lo", max(lo, 0.0)), ("hi", hi)):
+            for tag, val in (("best", a), ("lo", lo), ("hi", hi)):
                 items.append(((name, tag), s, {key: val}))
         t1 = time.perf_counter()
         got = run_points(spec.model, items, workers)
         t_pred = sum(g[2] for (n, tag), g in got.items() if tag == "best")
         rows[m] = {"fitted": {key: a}, "one_sigma": {key: [lo, hi]}, "calibration_time": t_cal,
                    "train": doc["scenes"][FIELD_TRAIN],
-                   "calibration_wall": time.perf_counter() - t0 - (time.perf_counter() - t1),
+                   "calibration_wall": t1 - t0, "calibration_ok": doc["ok"], "warnings": doc["warnings"],
                    "prediction_time": t_pred, "events": {}}
         for name in FIELD_TEST:
             obs = radial.load_scene(name)["observed.crater_radius"]
