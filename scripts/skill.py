@@ -124,9 +124,9 @@ def sand(models, workers):
             sc = s_train.replace(**fixed) if fixed else s_train
             spec = CalibrationSpec(f"<sand, {m}, train {train}>", "fem2d" if m == "fem2d" else "radial", 200, "coarse",
                                    [sc], "crater_radius", None, fixed,
-                                   {"medium.shear_modulus": {"low": 1e2, "high": 1e8, "log": True}},
+                                   {"medium.shear_modulus": {"low": 1e3, "high": 1e7, "log": True}},
                                    [s_train["observed.crater_radius"]], "Table 1 measured", 0,
-                                   8 if m == "fem2d" else 200, 0.02)
+                                   30 if m == "fem2d" else 200, 0.02, 5e-3 if m == "fem2d" else 1e-10)
             from compare.calibrate import _Evaluator, least_squares_fit
             ev = _Evaluator(spec, workers=workers if m == "fem2d" else 1)
             t0 = time.perf_counter()
@@ -140,7 +140,8 @@ def sand(models, workers):
             rows[m]["folds"][f"{train} -> {test}"] = {
                 "mu": fit.x["medium.shear_modulus"], "train_error": float(fit.values[0] / s_train["observed.crater_radius"] - 1),
                 "observed": obs, "model": v, "outcome": oc, "error": v / obs - 1, "calibration_time": t_cal,
-                "calibration_wall": time.perf_counter() - t0, "prediction_time": w, "evaluations": len(ev.cache)}
+                "calibration_wall": time.perf_counter() - t0, "prediction_time": w, "evaluations": len(ev.cache),
+                "converged": fit.converged, "at_bound": fit.at_bound[0]}
             print(f"sand, {m}, {train} -> {test}: mu = {fit.x['medium.shear_modulus']:.4g} Pa, predicted "
                   f"{v / s_test['charge.depth']:.3f} H against {obs / s_test['charge.depth']:.3f} H", file=sys.stderr)
     base = {"training row's R+/H": {}}
