@@ -137,7 +137,9 @@ def build_parser() -> argparse.ArgumentParser:
     k = sub.add_parser("calibrate", help="fit scene keys of one model to the observed craters of several scenes "
                        "(bounded least squares); calibration.json, calibrated/<scene>.toml, report.md; resumable")
     k.add_argument("spec", help="a calibration spec: a path, or the name of a shipped one (calibrate-sand, "
-                   "calibrate-field; docs/calibration.md has the format)")
+                   "calibrate-field, calibrate-field-consistent, calibrate-field-fem2d; docs/calibration.md has the "
+                   "format). Exit status 0 fitted (warnings aside), 1 no answer (no crater at the optimum), 2 bad "
+                   "input, 130 Ctrl-C (the evaluations are kept: run again to go on)")
     k.add_argument("--out", type=Path, default=None, help="output folder (default runs/calibrations/<spec name>/)")
     k.add_argument("--force", action="store_true", help="start afresh in an output folder of compare that holds "
                    "another calibration's or another command's outputs (never one with files compare did not write)")
@@ -145,7 +147,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="evaluate on this Dask distributed scheduler instead of local processes")
     g.add_argument("--workers", type=_workers, default=None,
-                   help="local processes (default: the CPUs this process may use; 1 runs in this process)")
+                   help="local processes (default: 1, this process, for the radial models, whose runs take "
+                   "milliseconds; the CPUs this process may use for fem2d)")
     return p
 
 
