@@ -794,6 +794,6 @@ def report_text(doc) -> str:
         lines.append(f"| {name} | {s['observed']:.4g} | {s['model']:.4g} | {100 * s['relative_error']:+.2f}% | "
                      + (f"{b[0]:.4g} to {b[1]:.4g}" if b else "-") + f" | {s['outcome']} |")
     lines += ["", "![residuals and the objective around the optimum](calibration.png)", "",
-              ("The calibrated scenes are in calibrated/; " if doc["ok"] else "")
-              + "every evaluation, with its wall time, is in calibration.json (" + ", ".join(f"{k} {v}" for k, v in doc["code_version"].items()) + ").", ""]
+              ("The calibrated scenes are in calibrated/; every" if doc["ok"] else "Every")
+              + " evaluation, with its wall time, is in calibration.json (" + ", ".join(f"{k} {v}" for k, v in doc["code_version"].items()) + ").", ""]
     return "\n".join(lines)
