@@ -1,4 +1,5 @@
-"""The report's figures (matplotlib, Agg; pyvista off screen for the FEM field)."""
+"""The report's figures (matplotlib's object API, whatever the backend; pyvista off screen for the FEM
+field)."""
 from __future__ import annotations
 
 import os
@@ -15,12 +16,32 @@ RADC = "#ff7f0e"                                   # the radial model's consiste
 COLOURS = {"radial": RAD, "radial_consistent": RADC, "fem2d": FEM}
 
 
+class _ObjectAPI:
+    """The few pyplot calls the figures make, through matplotlib's object API: each figure is
+    a matplotlib.figure.Figure that belongs to no backend and is saved by its own canvas, so
+    that the process's backend (a notebook's inline plots, a user's GUI) is never switched or
+    touched, and no figure is left open in pyplot's registry."""
+
+    @staticmethod
+    def subplots(*args, **kw):
+        from matplotlib.figure import Figure
+        fig = Figure(**{k: kw.pop(k) for k in ("figsize", "dpi", "layout") if k in kw})
+        return fig, fig.subplots(*args, **kw)
+
+    @staticmethod
+    def get_cmap(name):
+        import matplotlib
+        return matplotlib.colormaps[name]
+
+    @staticmethod
+    def close(fig):
+        pass
+
+
 def pyplot():
-    """matplotlib.pyplot with the Agg backend (figures are written to files)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+    """The figures' drawing calls (subplots, get_cmap, close), through the object API: never
+    matplotlib.use(), never pyplot (issue 18)."""
+    return _ObjectAPI
 
 
 def save(fig, path):
