@@ -48,7 +48,7 @@ import radial
 from radial.scene import SceneError, load_scene
 
 from .names import MODELS, RESOLUTIONS
-from .sweep import _KEYS, SpecError, _cpus, _dask_client, _run_dask, _run_pool
+from .sweep import _KEYS, SpecError, _cpus, _dask_client, _run_dask, _run_pool, warm_kernels
 
 __all__ = ["CalibrationSpec", "load_calibration_spec", "run_calibration", "least_squares_fit", "FitResult",
            "TARGETS", "calibration_names", "calibration_spec_path"]
@@ -369,6 +369,9 @@ class _Evaluator:
                 for c in chunks:
                     take(evaluate_chunk(*args, c))
             else:
+                if self.spec.model != "fem2d":     # "radial" runs the variant each scene says: both
+                    warm_kernels(("radial", "radial_consistent") if self.spec.model == "radial"
+                                 else (self.spec.model,), self.spec.scenes[0])
                 _run_pool(n, args, chunks, take, fn=evaluate_chunk)
             for k, x in todo:
                 rec = {"x": x, "values": [got[(k, j)][0] for j in range(len(self.dicts))],

@@ -532,6 +532,7 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
             for c in chunks:
                 take(run_chunk(*args, c))
         else:
+            warm_kernels(spec.models, spec.base)
             _run_pool(workers or _cpus(), args, chunks, take)
     except BaseException as e:          # keep every finished row, whatever stopped the sweep
         from .outputs import signals_held
@@ -576,6 +577,14 @@ def _write(spec, folder, cols, rows, walls):
                                     "complete": len(rows) == len(spec.variants), "design": spec.design,
                                     "vary": spec.vary, "code_version": _version(),
                                     "wall_times": {str(k): v for k, v in sorted(walls.items())}})
+
+
+def warm_kernels(models, scene):
+    """Load (or compile) the radial model's kernels in this process before the workers fork,
+    so that they inherit them instead of each loading or compiling its own (issue 18)."""
+    for m in RADIAL_VARIANTS:
+        if m in models:
+            radial.solve(radial_scene(scene, m), 10)
 
 
 def _version():
