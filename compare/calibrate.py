@@ -645,6 +645,17 @@ def run_calibration(spec, out, *, workers=None, scheduler=None, force=False, ech
     return doc
 
 
+def _options(spec):
+    from .run import numerical_options
+    o = numerical_options(spec.cells, spec.resolution)
+    return o["fem2d"] if spec.model == "fem2d" else o["radial"]
+
+
+def _provenance():
+    from .run import provenance
+    return provenance()
+
+
 def _valid_record(e, spec):
     """A kept evaluation that can be taken up: this spec's keys with finite values, a finite
     value >= 0 and an answer (not a failed run) for every scene."""
@@ -714,7 +725,8 @@ def _document(spec, fit, prof, ev, wall, version):
             "profiles": {k: {"x": v[0], "objective": v[1]} for k, v in prof.items()},
             "evaluations": evals, "evaluation_count": len(evals),
             "evaluation_wall_time": float(sum(sum(e["walls"]) for e in evals)),
-            "wall_time": wall, "code_version": version,
+            "wall_time": wall, "code_version": version, "provenance": _provenance(),
+            "options": _options(spec),
             "observed_source": spec.observed_source}
 
 

@@ -110,4 +110,23 @@ def render(metrics, figures, notes):
             L += [f"![{caption}]({name})", "", f"*{caption}*", ""]
     if notes:
         L += ["", "## Notes", ""] + [f"- {n}" for n in notes]
+    L += provenance_lines(m)
     return "\n".join(L) + "\n"
+
+
+def provenance_lines(m):
+    """The report's account of what ran: commit or version, dependencies, CPU, command line,
+    every numerical option (metrics.json's "provenance" and "options")."""
+    pv, opts = m.get("provenance"), m.get("options")
+    if not pv:
+        return []
+    src = (f"commit {pv['commit']}" + (" (with uncommitted changes)" if pv.get("dirty") else "")) if pv.get("commit") \
+        else f"version {pv['version']} (not a git checkout)"
+    L = ["## Provenance", "", f"- Code: ejecta {src}; Python {pv['python']}.",
+         "- Dependencies: " + ", ".join(f"{k} {v}" for k, v in pv["versions"].items() if k != "ejecta") + ".",
+         f"- CPU: {pv['cpu'].get('model')} ({pv['cpu'].get('machine')}), {pv['cpu'].get('usable')} of "
+         f"{pv['cpu'].get('cores')} cores usable; {pv['platform']}.",
+         "- Command: `" + " ".join(pv["command"]) + "`."]
+    for model, o in (opts or {}).items():
+        L.append(f"- Options of {model}: " + ", ".join(f"{k} = {v}" for k, v in o.items()) + ".")
+    return L + [""]

@@ -40,6 +40,85 @@ def code_version() -> dict:
             "numpy": numpy.__version__, "numba": numba.__version__}
 
 
+def _git_commit():
+    """(commit, dirty) of the source tree when it is a git checkout, else (None, None)."""
+    import subprocess
+    here = Path(__file__).resolve().parent.parent
+    if not (here / ".git").exists():
+        return None, None
+    try:
+        head = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10)
+        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None, None
+    if head.returncode != 0:
+        return None, None
+    return head.stdout.strip(), bool(dirty.stdout.strip()) if dirty.returncode == 0 else None
+
+
+def _cpu() -> dict:
+    import os
+    model = None
+    try:
+        for line in open("/proc/cpuinfo", encoding="utf-8", errors="replace"):
+            if line.lower().startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        usable = None
+    return {"machine": platform.machine(), "model": model or platform.processor() or None,
+            "cores": os.cpu_count(), "usable": usable}
+
+
+def _defaults(fn, skip=()) -> dict:
+    import inspect
+    return {k: p.default for k, p in inspect.signature(fn).parameters.items()
+            if p.default is not inspect.Parameter.empty and k not in skip}
+
+
+def numerical_options(cells=200, resolution=DEFAULT_RESOLUTION) -> dict:
+    """Every numerical option of each model as compare runs them (the solvers' defaults, which
+    compare does not change, with cells and the preset): metrics.json's "options"."""
+    from fem2d.presets import PRESETS
+    from fem2d.stepper import LinearSolver
+    rad = _defaults(radial.solve, skip=("history", "profiles", "profile_rises", "profile_times", "frame_times",
+                                        "heap", "heap_bins"))
+    rad["cells"] = cells
+    import fem2d
+    fem = _defaults(fem2d.solve, skip=("profile_rises", "profile_times", "frame_times", "progress"))
+    fem["resolution"] = resolution
+    fem["mesh"] = dict(PRESETS[resolution])
+    ls = LinearSolver()
+    fem["linear_solver"] = {"name": ls.name, **({"ordering": ls.ordering, "equilibrate": ls.equilibrate,
+                                                 "pivot_threshold": ls.pivot_threshold} if ls.name == "superlu"
+                                                else {"keep_ordering": ls.keep_ordering})}
+    return {"radial": rad, "fem2d": fem}
+
+
+def provenance() -> dict:
+    """What makes a run reproducible (issue 18): the commit (from a git checkout) or the
+    installed version, every dependency that changes a number, the CPU, the platform and the
+    command line."""
+    import importlib.metadata as md
+    import sys
+    commit, dirty = _git_commit()
+    versions = {}
+    for dist in ("ejecta", "numpy", "numba", "llvmlite", "scipy", "scikit-fem", "meshio", "pypardiso", "matplotlib",
+                 "pyvista", "vtk"):
+        try:
+            versions[dist] = md.version(dist)
+        except md.PackageNotFoundError:
+            pass
+    return {"commit": commit, "dirty": dirty, "version": radial.__version__, "python": platform.python_version(),
+            "versions": versions, "cpu": _cpu(), "platform": platform.platform(), "command": list(sys.argv)}
+
+
 def _have(module: str) -> bool:
     """Can the optional package be imported (not merely found: a broken install counts as absent)?"""
     import importlib
@@ -99,6 +178,8 @@ class Run:
     interrupted: str | None = None
     pairs: list = dataclasses.field(default_factory=list)     # matched profiles (compare.match): radial, fem2d
     pairs_consistent: list = dataclasses.field(default_factory=list)   # radial_consistent, fem2d
+    cells: int = 200                        # the radial resolution and the fem2d preset asked for
+    resolution: str = DEFAULT_RESOLUTION
 
     @property
     def fem_done(self):
@@ -115,7 +196,7 @@ def compute(scene, only, cells, resolution, echo=print, timing=1) -> Run:
     probe = radial.solve(radial_scene(scene, radials[0] if radials else "radial"), cells=cells)   # loads the kernel
     tb = probe.breakdown_time
     profile_times = [round(f * tb, 12) for f in (0.25, 0.5, 0.75)]
-    run = Run(results={}, notes=[])
+    run = Run(results={}, notes=[], cells=cells, resolution=resolution)
     for model in radials:
         run.results[model] = _radial_run(radial_scene(scene, model), model, cells, tb, profile_times, timing, echo)
     if only in (None, "fem2d"):
@@ -212,6 +293,9 @@ def make_metrics(scene, run: Run) -> dict:
     if run.interrupted:
         metrics["interrupted"] = run.interrupted
     metrics["code_version"] = code_version()
+    metrics["provenance"] = provenance()
+    opts = numerical_options(run.cells, run.resolution)
+    metrics["options"] = {m: opts["fem2d" if m == "fem2d" else "radial"] for m in run.results}
     metrics["scene_file"] = scene.path
     metrics["resolved_scene"] = scene.to_dict()
     return metrics

@@ -575,7 +575,8 @@ def _write(spec, folder, cols, rows, walls):
                                     "models": spec.models, "cells": spec.cells, "resolution": spec.resolution,
                                     "variants": len(spec.variants), "done": len(rows),
                                     "complete": len(rows) == len(spec.variants), "design": spec.design,
-                                    "vary": spec.vary, "code_version": _version(),
+                                    "vary": spec.vary, "code_version": _version(), "provenance": _provenance(),
+                                    "options": _options(spec),
                                     "wall_times": {str(k): v for k, v in sorted(walls.items())}})
 
 
@@ -585,6 +586,23 @@ def warm_kernels(models, scene):
     for m in RADIAL_VARIANTS:
         if m in models:
             radial.solve(radial_scene(scene, m), 10)
+
+
+_PROVENANCE = []
+
+
+def _provenance():
+    """compare.run.provenance(), taken once per process (a sweep rewrites sweep.json often)."""
+    if not _PROVENANCE:
+        from .run import provenance
+        _PROVENANCE.append(provenance())
+    return _PROVENANCE[0]
+
+
+def _options(spec):
+    from .run import numerical_options
+    o = numerical_options(spec.cells, spec.resolution)
+    return {m: o["fem2d" if m == "fem2d" else "radial"] for m in spec.models}
 
 
 def _version():

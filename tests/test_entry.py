@@ -31,3 +31,31 @@ def test_the_figures_never_switch_the_users_backend(tmp_path):
     pngs = sorted(p.name for p in (tmp_path / "o").glob("*.png"))
     assert len(pngs) >= 3, pngs
     assert all((tmp_path / "o" / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
+
+
+def test_metrics_json_says_what_ran(tmp_path):
+    """metrics.json and report.md record the commit (this is a git checkout), the versions of
+    every dependency that changes a number, the CPU, the command line and the numerical
+    options of each model that ran, with the linear solver of fem2d."""
+    import json
+    import subprocess as sp
+    from compare.run import numerical_options, provenance
+    pv = provenance()
+    head = sp.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                  cwd=__import__("pathlib").Path(__file__).parent)
+    if head.returncode == 0:
+        assert pv["commit"] == head.stdout.strip()
+    assert {"numpy", "numba", "scipy", "scikit-fem", "meshio"} <= set(pv["versions"])
+    assert pv["cpu"]["cores"] >= 1 and pv["command"]
+    o = numerical_options(123, "medium")
+    assert o["radial"]["cells"] == 123 and o["radial"]["cfl"] == 0.75
+    assert o["fem2d"]["mesh"] == {"n_up": 48, "n_down": 16, "growth": 1.2}
+    assert o["fem2d"]["linear_solver"]["name"] in ("superlu", "pardiso")
+    r = sp.run([sys.executable, "-m", "compare", "run", "sand-404", "--only", "radial", "--cells", "50", "--out", "o"],
+               cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert m["provenance"]["command"][-8:] == ["run", "sand-404", "--only", "radial", "--cells", "50", "--out", "o"]
+    assert set(m["options"]) == {"radial"} and m["options"]["radial"]["cells"] == 50
+    rep = (tmp_path / "o" / "report.md").read_text()
+    assert "## Provenance" in rep and "cells = 50" in rep and "scikit-fem" in rep
