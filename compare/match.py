@@ -64,6 +64,14 @@ GLASSTONE = {
                       [49, 95, 118, 133, 145, 150, 151, 149, 142, 127, 113, 80, 0]),
     "wet soil": ([0, 40, 80, 120, 160, 200], [82, 155, 192, 208, 202, 193]),
 }
+# Glasstone & Dolan (1977), Fig. 6.72b read by eye (../shared/data/glasstone-fig6-72b-crater-
+# depth.png, +-3 ft; 2026-12-17): 1 kt, depth of burst [ft] -> apparent crater depth [ft]
+GLASSTONE_DEPTH = {
+    "dry soil": ([0, 20, 40, 60, 80, 100, 120, 140, 160, 180, 200], [28, 57, 71, 82, 92, 97, 99, 95, 89, 77, 67]),
+    "dry hard rock": ([0, 20, 40, 60, 80, 100, 120, 140, 160, 170, 180, 186],
+                      [22, 50, 66, 75, 82, 86, 86, 80, 66, 50, 25, 0]),
+    "wet soil": ([0, 20, 40, 60, 80, 100, 120, 140, 160, 180, 200], [31, 64, 80, 92, 102, 107, 109, 104, 97, 87, 77]),
+}
 FT = 0.3048
 KT = 4.184e12
 
@@ -79,6 +87,37 @@ def glasstone_radius(curve, energy_J, depth_m):
     if d_ft > xs[-1]:
         return None
     return float(np.interp(d_ft, xs, ys)) * s * FT
+
+
+def glasstone_depth(curve, energy_J, depth_m):
+    """The apparent crater depth [m] of Glasstone's Fig. 6.72b for a yield and depth, or None."""
+    if curve not in GLASSTONE_DEPTH or energy_J <= 0:
+        return None
+    s = (energy_J / KT) ** 0.3
+    d_ft = depth_m / FT / s
+    xs, ys = GLASSTONE_DEPTH[curve]
+    if d_ft > xs[-1]:
+        return None
+    return float(np.interp(d_ft, xs, ys)) * s * FT
+
+
+def crater_shape(res, H):
+    """The crater of a result (either model) as its final ground draws it (radial.ballistics.
+    final_ground): the depth of the cone (radial.ballistics.cone_depth), its volume
+    pi R_final^2 D / 3 (= pi R+^2 H / 3, the intermediate crater's: slumping moves material, it
+    makes none) and the lip, the highest heap within [R_final, 2 R_final]. A true crater: no
+    model has the fallback that makes the observed (apparent) crater shallower (docs/theory.md,
+    "Crater depth and volume"). Zeros without a crater; lip None without a heap."""
+    from radial.ballistics import cone_depth
+    Rf = float(res.crater_radius_final or 0.0)
+    if res.outcome != "ejection" or not Rf > 0:
+        return {"crater_depth": 0.0, "crater_volume": 0.0, "lip_height": None}
+    D = float(cone_depth(res, H))
+    lip = None
+    if res.heap_x is not None and len(res.heap_x) > 1:
+        near = (res.heap_x >= Rf) & (res.heap_x <= 2 * Rf)
+        lip = float(res.heap_h[near].max()) if near.any() else None
+    return {"crater_depth": D, "crater_volume": float(np.pi * Rf ** 2 * D / 3.0), "lip_height": lip}
 
 
 def empirical_ejecta(r, R, D):

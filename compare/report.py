@@ -35,13 +35,19 @@ COMPARISON_ROWS = (
     ("heap at 2 R_observed: radial [m]", "radial_heap_at_2R", "num"),
     ("heap at 2 R_observed: fem2d [m]", "fem2d_heap_at_2R", "num"),
     ("speed-up (fem2d wall time / radial wall time)", "speedup", "num"),
-    ("Glasstone Fig. 6.72 radius [m]", "glasstone_radius", "num")
+    ("Glasstone Fig. 6.72 radius [m]", "glasstone_radius", "num"),
+    ("crater depth: radial vs observed (apparent)", "radial_depth_vs_observed_rel_diff", "pct"),
+    ("crater depth: fem2d vs observed (apparent)", "fem2d_depth_vs_observed_rel_diff", "pct"),
+    ("Glasstone Fig. 6.72b apparent depth [m]", "glasstone_depth", "num"),
 )
 # the results table: (label, key in each model's metrics, key in metrics["observed"] or None)
 RESULT_ROWS = (("outcome", "outcome", None), ("R+ (intermediate crater radius) [m]", "crater_radius", "crater_radius"),
                ("final crater radius [m]", "crater_radius_final", "crater_radius"),
                ("breakdown time [s]", "breakdown_time", "breakdown_time"),
                ("apex velocity at breakdown [m/s]", "apex_velocity", None),
+               ("crater depth (cone; no fallback) [m]", "crater_depth", "crater_depth"),
+               ("crater volume (cone) [m^3]", "crater_volume", None),
+               ("lip height (highest heap within R to 2 R) [m]", "lip_height", None),
                ("wall time [s]", "wall_time", None))
 
 
@@ -56,7 +62,7 @@ def consistent_rows():
     of no radial model (fem2d against the observed crater, Glasstone) stay in the first table."""
     out = []
     for label, key, kind in COMPARISON_ROWS:
-        if key.startswith("fem2d_") or key.startswith("empirical") or key == "glasstone_radius":
+        if key.startswith("fem2d_") or key.startswith("empirical") or key.startswith("glasstone_"):
             continue
         out.append((label.replace("radial", "radial (consistent)"),
                     key.replace("radial_", "radial_consistent_", 1) if key.startswith("radial_") else key, kind))

@@ -249,7 +249,7 @@ def make_metrics(scene, run: Run) -> dict:
     (Glasstone, the empirical heap, fem2d against the observed crater); "comparison_consistent"
     holds the same numbers for the consistent variant (radial_consistent against fem2d and the
     observed crater)."""
-    from .match import compare_results, empirical_ejecta, glasstone_radius, heap_at
+    from .match import compare_results, crater_shape, empirical_ejecta, glasstone_depth, glasstone_radius, heap_at
     values = scene.values
     H = values["charge.depth"]
     metrics = {"scene": scene.name}
@@ -257,6 +257,8 @@ def make_metrics(scene, run: Run) -> dict:
         metrics[name] = res.metrics()
         if name in RADIAL_VARIANTS:
             metrics[name]["variant"] = RADIAL_VARIANTS[name]
+        if not (name == "fem2d" and run.interrupted):
+            metrics[name].update(crater_shape(res, H))
     obs = values["observed.crater_radius"]
     if obs is not None:
         metrics["observed"] = {k.split(".", 1)[1]: values[k] for k in values
@@ -264,13 +266,19 @@ def make_metrics(scene, run: Run) -> dict:
     comp, cons = {}, {}
     done = {name: res for name, res in run.results.items() if not (name == "fem2d" and run.interrupted)}
     block = {"radial": comp, "fem2d": comp, "radial_consistent": cons}
+    D_obs = values["observed.crater_depth"]
     for name in MODELS:
         if name in done and obs:
             block[name][f"{name}_vs_observed_rel_diff"] = metrics[name]["crater_radius_final"] / obs - 1.0
+        if name in done and D_obs:
+            block[name][f"{name}_depth_vs_observed_rel_diff"] = metrics[name]["crater_depth"] / D_obs - 1.0
     curve = values.get("medium.glasstone_curve")
     gl = glasstone_radius(curve, values["charge.energy"], H) if curve else None
     if gl is not None:
         comp["glasstone_radius"] = gl
+    gd = glasstone_depth(curve, values["charge.energy"], H) if curve else None
+    if gd is not None:
+        comp["glasstone_depth"] = gd
     run.pairs, run.pairs_consistent = [], []
     if "radial" in done and "fem2d" in done:
         c, run.pairs = compare_results(done["radial"], done["fem2d"], scene)
@@ -280,7 +288,6 @@ def make_metrics(scene, run: Run) -> dict:
         cons.update(c)
     # the heap at twice the crater radius against the empirical ejecta law (where the scene
     # has an observed crater radius and depth)
-    D_obs = values["observed.crater_depth"]
     if obs and D_obs:
         comp["empirical_heap_at_2R"] = float(empirical_ejecta(2 * obs, obs, D_obs))
         for name, res in done.items():

@@ -59,3 +59,22 @@ def test_metrics_json_says_what_ran(tmp_path):
     assert set(m["options"]) == {"radial"} and m["options"]["radial"]["cells"] == 50
     rep = (tmp_path / "o" / "report.md").read_text()
     assert "## Provenance" in rep and "cells = 50" in rep and "scikit-fem" in rep
+
+
+def test_crater_depth_and_volume_are_positive_and_converge_with_the_grid():
+    """Each model's crater depth and volume (compare.match.crater_shape) on Schooner, the
+    radial model at 100 to 800 cells: positive, and each doubling changes them less than the
+    one before, to below 0.3% between 400 and 800 cells (measured: 0.06% and 0.19%) (fem2d's presets: docs/verification.md)."""
+    import radial
+    from compare.match import crater_shape, glasstone_depth
+    s = radial.load_scene("schooner")
+    H = s["charge.depth"]
+    shapes = [crater_shape(radial.solve(s, n, heap=True), H) for n in (100, 200, 400, 800)]
+    for sh in shapes:
+        assert 0 < sh["crater_depth"] <= H and sh["crater_volume"] > 0 and sh["lip_height"] > 0
+    for key in ("crater_depth", "crater_volume"):
+        v = [sh[key] for sh in shapes]
+        steps = [abs(v[i + 1] / v[i] - 1) for i in range(3)]
+        assert steps[2] < steps[0] and steps[2] < 0.003, (key, v, steps)
+    # Glasstone's Fig. 6.72b for Schooner: about 72 m (../shared/data/cratering.md)
+    assert abs(glasstone_depth("dry hard rock", s["charge.energy"], H) - 72.0) < 2.0
