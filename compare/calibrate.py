@@ -791,7 +791,7 @@ def report_text(doc) -> str:
     for k, v in doc["best"].items():
         s = doc["one_sigma"][k] if doc["one_sigma"] else None
         lines.append(f"| {k} | {doc['start'][k]:.6g} | {v:.6g} | "
-                     + (f"{s[0]:.4g} to {s[1]:.4g}" if s and k in s else "-") + f" | {'yes' if doc['at_bound'][k] else 'no'} |")
+                     + (f"{s[0]:.4g} to {s[1]:.4g}" if s else "-") + f" | {'yes' if doc['at_bound'][k] else 'no'} |")
     if doc["problems"]:
         lines += ["", "**The calibration failed:** " + "; ".join(doc["problems"]) + ". No calibrated scenes were written."]
     for w in doc["warnings"]:

@@ -257,6 +257,8 @@ def test_the_shipped_sand_calibration_reproduces_the_shipped_scenes(tmp_path):
     assert doc["best"]["medium.shear_modulus"] == pytest.approx(3.079e5, rel=1e-3)
     assert doc["best"]["model.theta_max_deg"] == pytest.approx(89.522, abs=0.005)
     assert doc["ok"] and doc["covariance"]["matrix"] is not None and doc["one_sigma"]
+    lo, hi = doc["one_sigma"]["medium.shear_modulus"]
+    assert f"| {lo:.4g} to {hi:.4g} |" in (tmp_path / "sand" / "report.md").read_text()
 
 
 def test_spec_loads_with_defaults(tmp_path):
