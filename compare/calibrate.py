@@ -55,7 +55,7 @@ __all__ = ["CalibrationSpec", "load_calibration_spec", "run_calibration", "least
 
 TARGETS = ("crater_radius", "crater_radius_final")
 SPEC_KEYS = ("title", "models", "cells", "resolution", "scenes", "target", "sigma", "set", "fit", "observed",
-             "observed_source", "profile_points", "max_evaluations", "step", "xtol")
+             "observed_source", "profile_points", "max_evaluations", "step", "xtol", "scan")
 # keys fem2d does not use: fitting them would fit nothing
 FEM2D_UNUSED = ("model.theta_max_deg", "model.variant")
 # the difference step in the unit box: the radial model's R+ carries a discretisation noise of
@@ -73,15 +73,16 @@ class CalibrationSpec:
     """A parsed, checked calibration spec."""
 
     def __init__(self, path, model, cells, resolution, scenes, target, sigma, fixed, fit, observed,
-                 observed_source, profile_points, max_evaluations, step=STEP, xtol=1e-10):
+                 observed_source, profile_points, max_evaluations, step=STEP, xtol=1e-10, scan=0):
         self.path, self.model, self.cells, self.resolution = path, model, cells, resolution
         self.scenes, self.target, self.sigma, self.fixed, self.fit = scenes, target, sigma, fixed, fit
         self.observed, self.observed_source = observed, observed_source
         self.profile_points, self.max_evaluations, self.step, self.xtol = profile_points, max_evaluations, step, xtol
+        self.scan = scan
         self.keys = list(fit)
         self.fingerprint = hashlib.sha256(json.dumps(
             {"scenes": [s.to_dict() for s in scenes], "model": model, "cells": cells, "resolution": resolution,
-             "target": target, "sigma": sigma, "fit": fit, "observed": observed, "step": step}, sort_keys=True).encode()).hexdigest()[:16]
+             "target": target, "sigma": sigma, "fit": fit, "observed": observed, "step": step, "scan": scan}, sort_keys=True).encode()).hexdigest()[:16]
 
     @property
     def name(self):
@@ -198,6 +199,10 @@ def load_calibration_spec(path) -> CalibrationSpec:
     if not (_num(xtol) and 1e-15 <= xtol <= 0.1):
         raise SpecError(f"{where}: key 'xtol' = {xtol!r}: it must be a number from 1e-15 to 0.1 (the fit stops when a "
                         "step moves the keys by less than this, as a fraction of their bounds)")
+    scan = raw.get("scan", 0)
+    if isinstance(scan, bool) or not isinstance(scan, int) or not (scan == 0 or 2 <= scan <= 21):
+        raise SpecError(f"{where}: key 'scan' = {scan!r}: it must be 0 (start at the box's middle) or an integer from "
+                        "2 to 21 (points per key of a grid scanned first; the fit starts at its best point)")
     me = raw.get("max_evaluations", 200)
     if isinstance(me, bool) or not isinstance(me, int) or not 1 <= me <= 100000:
         raise SpecError(f"{where}: key 'max_evaluations' = {me!r}: it must be an integer from 1 to 100000")
@@ -257,7 +262,7 @@ def load_calibration_spec(path) -> CalibrationSpec:
         if k not in {s.name for s in scenes} and k not in names:
             raise SpecError(f"{where}: key 'observed.\"{k}\"': no scene of that name in 'scenes'")
     return CalibrationSpec(where, model, cells, resolution, scenes, target, sigma, dict(fixed), fit,
-                           observed, osrc, pp, me, float(step), float(xtol))
+                           observed, osrc, pp, me, float(step), float(xtol), scan)
 
 
 def _bounds(where, key, val):
@@ -440,6 +445,15 @@ def least_squares_fit(spec, evaluate, max_nfev=None):
                              x_scale=1.0, xtol=spec.xtol, ftol=1e-12, gtol=1e-12, max_nfev=nfev)
 
     u0 = np.full(n, 0.5)
+    scanned = None
+    if spec.scan:                     # a grid over the box first (one batch); start at its best point
+        import itertools
+        axis = np.linspace(0.0, 1.0, spec.scan)
+        grid = [np.array(p) for p in itertools.product(axis, repeat=n)]
+        costs = [float(0.5 * r @ r) for r in (resid(v) for v in evaluate([spec.from_u(g) for g in grid]))]
+        u0 = grid[int(np.argmin(costs))].copy()
+        u0 = np.clip(u0, 1e-6, 1 - 1e-6)          # least_squares wants a start inside the box
+        scanned = {"points": len(grid), "start": spec.from_u(u0), "best_cost": min(costs)}
     sol = solve(u0, spec.step, budget)
     h_final, passes, nfev = spec.step, 1, int(sol.nfev)
     if budget - nfev >= 3 and sol.cost > 0:
@@ -480,7 +494,8 @@ def least_squares_fit(spec, evaluate, max_nfev=None):
     return FitResult(u=u, x=x, values=values, residuals=r, cost=float(0.5 * r @ r), jacobian=Jq, s2=s2,
                      covariance=cov, why_no_covariance=why, bands=bands, status=int(sol.status),
                      message=str(sol.message), nfev=nfev, converged=bool(sol.status > 0), passes=passes,
-                     step=h_final, at_bound=at_bound, chi2=chi2, dof=m - n, p_value=p_value)
+                     step=h_final, at_bound=at_bound, chi2=chi2, dof=m - n, p_value=p_value, scanned=scanned,
+                     start=spec.from_u(u0))
 
 
 def one_sigma(spec, fit):
@@ -714,7 +729,7 @@ def _document(spec, fit, prof, ev, wall, version):
             "chi2": fit.chi2, "dof": fit.dof, "p_value": fit.p_value,
             "spec": spec.path, "fingerprint": spec.fingerprint, "model": spec.model, "cells": spec.cells,
             "resolution": spec.resolution, "target": spec.target, "sigma": spec.sigma, "set": spec.fixed,
-            "fit": spec.fit, "best": dict(fit.x), "start": spec.from_u(np.full(len(spec.keys), 0.5)),
+            "fit": spec.fit, "best": dict(fit.x), "start": fit.start, "scan": fit.scanned,
             "at_bound": dict(zip(spec.keys, fit.at_bound)), "one_sigma": sig, "scenes": scenes,
             "cost": fit.cost, "status": fit.status, "message": fit.message, "nfev": fit.nfev,
             "covariance": {"coordinates": spec.coordinates(), "s2": fit.s2,

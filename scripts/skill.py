@@ -12,13 +12,15 @@ again at alpha -+ one sigma of the fit for the band. Baselines: Glasstone & Dola
 and ^(1/3.4) (depth ignored).
 
 Sand: the two rows of Table 1 at hand, one left out at a time: the shear modulus mu (one
-key; theta0 at the schema's default of 85 deg, which neither row chose) fitted to the
-measured R+/H of one row, the other row predicted. Baseline: the training row's R+/H.
+key in [1e3, 1e7] Pa, log-scaled; theta0 at the schema's default of 85 deg, which neither
+row chose) fitted to the measured R+/H of one row, from the best of a 5-point scan of the
+box (compare calibrate's `scan`), the other row predicted. Baseline: the training row's R+/H.
 (The paper's two further rows are held back by the project for independent validation.)
 
 Calibrations are kept in --out/<spec>/ and taken up when run again (compare calibrate's
 resuming); the table is printed as markdown and written to --out/skill.json."""
 import argparse
+import json
 import math
 import sys
 import time
@@ -126,7 +128,7 @@ def sand(models, workers):
                                    [sc], "crater_radius", None, fixed,
                                    {"medium.shear_modulus": {"low": 1e3, "high": 1e7, "log": True}},
                                    [s_train["observed.crater_radius"]], "Table 1 measured", 0,
-                                   30 if m == "fem2d" else 200, 0.02, 5e-3 if m == "fem2d" else 1e-10)
+                                   30 if m == "fem2d" else 200, 0.02, 5e-3 if m == "fem2d" else 1e-10, scan=5)
             from compare.calibrate import _Evaluator, least_squares_fit
             ev = _Evaluator(spec, workers=workers if m == "fem2d" else 1)
             t0 = time.perf_counter()
@@ -217,12 +219,17 @@ def main():
     ap.add_argument("--out", type=Path, default=Path("runs/skill"))
     ap.add_argument("--no-fem", action="store_true", help="leave fem2d out (seconds instead of about half an hour)")
     ap.add_argument("--no-sand", action="store_true")
+    ap.add_argument("--only-sand", action="store_true", help="run the sand part again, keep the field part of "
+                    "--out/skill.json")
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args()
     models = ["radial", "radial_consistent"] + ([] if a.no_fem else ["fem2d"])
     a.out.mkdir(parents=True, exist_ok=True)
-    rows, base = field(a.out, models, a.workers)
-    result = {"field": {"models": rows, "baselines": base}}
+    if a.only_sand:
+        result = {"field": json.loads((a.out / "skill.json").read_text())["field"]}
+    else:
+        rows, base = field(a.out, models, a.workers)
+        result = {"field": {"models": rows, "baselines": base}}
     if not a.no_sand:
         srows, sbase = sand(models, a.workers)
         result["sand"] = {"models": srows, "baselines": sbase}

@@ -391,3 +391,19 @@ def test_force_on_another_calibrations_folder_leaves_none_of_its_results(tmp_pat
         run_calibration(q, out, workers=1, echo=quiet)
     run_calibration(q, out, workers=1, force=True, echo=quiet)
     assert sorted(os.listdir(out / "calibrated")) == [".compare-output.json", "schooner.toml"]
+
+
+def test_a_scan_starts_the_fit_where_the_middle_has_no_crater(tmp_path):
+    """Observations the radial model made with 3 kPa above sand-404; the box [1, 30] kPa has a
+    camouflet at its middle (15.5 kPa): from there the fit has no answer (exit 1), with
+    scan = 5 it starts at the best of five points and finds 3 kPa."""
+    obs = radial.solve(radial.load_scene("sand-404").replace(**{"ambient.pressure": 3000.0}), 200).crater_radius
+    body = ('scenes = ["sand-404"]\ntarget = "crater_radius"\nprofile_points = 0\n{scan}'
+            '[fit]\n"ambient.pressure" = [1000.0, 30000.0]\n[observed]\n"sand-404" = ' + repr(obs) + "\n")
+    p = _spec_text(tmp_path, body.format(scan=""))
+    r = run_cli(["calibrate", str(p), "--out", str(tmp_path / "mid")], tmp_path)
+    assert r.returncode == 1 and "no crater at the optimum" in r.stderr, r.stderr
+    p = _spec_text(tmp_path, body.format(scan="scan = 5\n"))
+    doc = run_calibration(p, tmp_path / "scan", workers=1, echo=quiet)
+    assert doc["ok"] and doc["scan"]["points"] == 5
+    assert doc["best"]["ambient.pressure"] == pytest.approx(3000.0, rel=1e-3)
