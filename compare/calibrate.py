@@ -39,7 +39,6 @@ import json
 import math
 import sys
 import time as _time
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -48,7 +47,7 @@ import radial
 from radial.scene import SceneError, load_scene
 
 from .names import MODELS, RESOLUTIONS
-from .sweep import _KEYS, SpecError, _cpus, _dask_client, _run_dask, _run_pool, warm_kernels
+from .sweep import _KEYS, SpecError, _cpus, _dask_client, _run_dask, _run_pool, read_spec, warm_kernels
 
 __all__ = ["CalibrationSpec", "load_calibration_spec", "run_calibration", "least_squares_fit", "FitResult",
            "TARGETS", "calibration_names", "calibration_spec_path"]
@@ -150,14 +149,9 @@ def load_calibration_spec(path) -> CalibrationSpec:
     """Read and check a calibration spec; a SpecError names the file, the key and what is allowed."""
     path = Path(path)
     where = str(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SpecError(f"{where}: no such calibration spec") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise SpecError(f"{where}: cannot read the calibration spec ({e})") from None
-    except tomllib.TOMLDecodeError as e:
-        raise SpecError(f"{where}: not valid TOML ({e})") from None
+    raw = read_spec(path, "calibration spec")
+    if not isinstance(raw, dict):
+        raise SpecError(f"{where}: a calibration spec must be a TOML table")
     for k in raw:
         if k not in SPEC_KEYS:
             import difflib

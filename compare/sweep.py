@@ -124,17 +124,23 @@ def spec_path(name_or_path) -> Path:
                     + f" Shipped studies: {', '.join(names)}.")
 
 
+def read_spec(path, what="sweep spec") -> dict:
+    """The TOML table of a spec file, or a SpecError naming the file (sweeps and calibrations)."""
+    where = str(path)
+    try:
+        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SpecError(f"{where}: no such {what}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise SpecError(f"{where}: cannot read the {what} ({e})") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SpecError(f"{where}: not valid TOML ({e})") from None
+
+
 def load_spec(path) -> SweepSpec:
     path = Path(path)
     where = str(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SpecError(f"{where}: no such sweep spec") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise SpecError(f"{where}: cannot read the sweep spec ({e})") from None
-    except tomllib.TOMLDecodeError as e:
-        raise SpecError(f"{where}: not valid TOML ({e})") from None
+    raw = read_spec(path)
     allowed = {"base", "models", "cells", "resolution", "vary", "design", "title", "variants"}
     for k in raw:
         if k not in allowed:
