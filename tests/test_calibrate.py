@@ -314,7 +314,10 @@ def test_ctrl_c_keeps_the_evaluations_and_the_rerun_ends_at_the_same_fit(tmp_pat
     r = subprocess.run(args[:-2] + ["--workers", "1"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     doc = json.loads((tmp_path / "cut" / "calibration.json").read_text())
-    assert doc["best"] == whole["best"]
+    # the kept evaluations were made by pool workers, the rest here: the standard for
+    # pool against in-process, 1e-10 (a CI machine differed from the uninterrupted fit by 3e-13)
+    for k, v in whole["best"].items():
+        assert abs(doc["best"][k] / v - 1) < 1e-10, (k, v, doc["best"][k])
     assert f"{kept} evaluation(s) already" in r.stdout
 
 
