@@ -13,8 +13,9 @@ and ^(1/3.4) (depth ignored).
 
 Sand: the two rows of Table 1 at hand, one left out at a time: the shear modulus mu (one
 key in [1e3, 1e7] Pa, log-scaled; theta0 at the schema's default of 85 deg, which neither
-row chose) fitted to the measured R+/H of one row, from the best of a 5-point scan of the
-box (compare calibrate's `scan`), the other row predicted. Baseline: the training row's R+/H.
+row chose) fitted to the measured R+/H of one row (sigma 0.2%, the rounding of its two decimals), from the best of
+a 5-point scan of the box (compare calibrate's `scan`), the other row predicted, and again
+at the ends of mu's one-sigma interval for the band. Baseline: the training row's R+/H.
 (The paper's two further rows are held back by the project for independent validation.)
 
 Calibrations are kept in --out/<spec>/ and taken up when run again (compare calibrate's
@@ -30,11 +31,14 @@ import numpy as np
 
 import radial
 from compare.calibrate import (CalibrationSpec, calibration_spec_path, evaluate_chunk, load_calibration_spec,
-                               run_calibration)
+                               one_sigma, run_calibration)
 from compare.match import glasstone_radius
 from compare.names import MODEL_LABELS
 from compare.sweep import _run_pool
 
+# the measured R+/H of Table 1 are given to two decimals: a rounding of +-0.005, one sigma
+# 0.0029 / 1.5-1.9, about 0.2%; a floor of the measurement's error, the only one known
+SAND_SIGMA = 0.002
 FIELD_TRAIN = "schooner"
 FIELD_TEST = ("sedan", "pre-schooner-2", "teapot-ess", "jangle-uncle", "chagan")
 FIELD_SPECS = {"radial": "calibrate-field", "radial_consistent": "calibrate-field-consistent",
@@ -125,7 +129,7 @@ def sand(models, workers):
                 fixed["model.theta_max_deg"] = 85.0
             sc = s_train.replace(**fixed) if fixed else s_train
             spec = CalibrationSpec(f"<sand, {m}, train {train}>", "fem2d" if m == "fem2d" else "radial", 200, "coarse",
-                                   [sc], "crater_radius", None, fixed,
+                                   [sc], "crater_radius", SAND_SIGMA, fixed,
                                    {"medium.shear_modulus": {"low": 1e3, "high": 1e7, "log": True}},
                                    [s_train["observed.crater_radius"]], "Table 1 measured", 0,
                                    30 if m == "fem2d" else 200, 0.02, 5e-3 if m == "fem2d" else 1e-10, scan=5)
@@ -136,14 +140,20 @@ def sand(models, workers):
             t_cal = sum(sum(e["walls"]) for e in ev.cache.values())
             s_test = radial.load_scene(test)
             st = s_test.replace(**fixed) if fixed else s_test
-            got = run_points(spec.model, [(test, st, fit.x)], workers, target="crater_radius")
+            iv = one_sigma(spec, fit)
+            lo, hi = iv["medium.shear_modulus"] if iv else (fit.x["medium.shear_modulus"],) * 2
+            got = run_points(spec.model, [(test, st, fit.x), ((test, "lo"), st, {"medium.shear_modulus": lo}),
+                                          ((test, "hi"), st, {"medium.shear_modulus": hi})], workers,
+                             target="crater_radius")
             v, oc, w, _ = got[test]
+            band = sorted([got[(test, "lo")][0], got[(test, "hi")][0], v])
             obs = s_test["observed.crater_radius"]
             rows[m]["folds"][f"{train} -> {test}"] = {
                 "mu": fit.x["medium.shear_modulus"], "train_error": float(fit.values[0] / s_train["observed.crater_radius"] - 1),
                 "observed": obs, "model": v, "outcome": oc, "error": v / obs - 1, "calibration_time": t_cal,
                 "calibration_wall": time.perf_counter() - t0, "prediction_time": w, "evaluations": len(ev.cache),
-                "converged": fit.converged, "at_bound": fit.at_bound[0]}
+                "converged": fit.converged, "at_bound": fit.at_bound[0], "mu_one_sigma": [lo, hi],
+                "band": [band[0], band[-1]]}
             print(f"sand, {m}, {train} -> {test}: mu = {fit.x['medium.shear_modulus']:.4g} Pa, predicted "
                   f"{v / s_test['charge.depth']:.3f} H against {obs / s_test['charge.depth']:.3f} H", file=sys.stderr)
     base = {"training row's R+/H": {}}
@@ -202,7 +212,9 @@ def tables(result):
             for f in folds:
                 e = r["folds"][f]
                 H = radial.load_scene(f.split(" -> ")[1])["charge.depth"]
-                cells.append(f"{e['mu']:.3g} Pa, {e['model'] / H:.3f} ({pct(e['error'])}; training {pct(e['train_error'])})"
+                b = e.get("band") or [e["model"]] * 2
+                cells.append(f"{e['mu']:.3g} Pa, {e['model'] / H:.3f} [{b[0] / H:.3f}-{b[1] / H:.3f}] "
+                             f"({pct(e['error'])}; training {pct(e['train_error'])})"
                              + ("" if e["outcome"] == "ejection" else f" ({e['outcome']})"))
                 errs.append(abs(e["error"]))
                 tc += e["calibration_time"]
