@@ -47,7 +47,7 @@ import radial
 from radial.scene import SceneError, load_scene
 
 from .names import MODELS, RESOLUTIONS
-from .sweep import _KEYS, SpecError, _cpus, _dask_client, _run_dask, _run_pool, read_spec, warm_kernels
+from .sweep import _KEYS, SpecError, _cpus, _dask_client, _run_dask, _run_pool, read_spec, spec_path, warm_kernels
 
 __all__ = ["CalibrationSpec", "load_calibration_spec", "run_calibration", "least_squares_fit", "FitResult",
            "TARGETS", "calibration_names", "calibration_spec_path"]
@@ -130,15 +130,8 @@ def calibration_names():
 
 
 def calibration_spec_path(name_or_path) -> Path:
-    p = Path(name_or_path)
-    if p.is_file() or p.suffix == ".toml":        # a folder of that name (an output folder) is not a spec
-        return p
-    from importlib import resources
-    q = resources.files("compare").joinpath("studies", f"{name_or_path}.toml")
-    if q.is_file():
-        return Path(str(q))
-    raise SpecError(f"{name_or_path}: no such calibration spec and no shipped one of that name; shipped: "
-                    f"{', '.join(calibration_names())}")
+    """A calibration spec by path, or a shipped one by name (compare.sweep.spec_path)."""
+    return spec_path(name_or_path, "calibration spec", calibration_names())
 
 
 def _num(x):
@@ -619,6 +612,15 @@ def run_calibration(spec, out, *, workers=None, scheduler=None, force=False, ech
     try:
         fit = least_squares_fit(spec, ev)
         prof = profiles(spec, fit, ev)
+        save(force_=True)
+        wall = _time.perf_counter() - t0          # the outputs, inside: a Ctrl-C while they are written
+        doc = _document(spec, fit, prof, ev, wall, code_version())      # says what was kept, too
+        if doc["ok"]:
+            _write_calibrated(spec, fit, out, force)
+            folder.register("calibrated")
+        folder.write_json("calibration.json", doc)
+        _figure(spec, fit, prof, folder)
+        folder.write_text("report.md", report_text(doc))
     except BaseException as e:
         with signals_held():
             try:
@@ -635,15 +637,6 @@ def run_calibration(spec, out, *, workers=None, scheduler=None, force=False, ech
                 client.close(timeout=2)
             except Exception:       # noqa: BLE001 - the scheduler may be gone already
                 pass
-    save(force_=True)
-    wall = _time.perf_counter() - t0
-    doc = _document(spec, fit, prof, ev, wall, code_version())
-    if doc["ok"]:
-        _write_calibrated(spec, fit, out, force)
-        folder.register("calibrated")
-    folder.write_json("calibration.json", doc)
-    _figure(spec, fit, prof, folder)
-    folder.write_text("report.md", report_text(doc))
     for w in doc["warnings"]:
         echo(f"warning: {w}")
     echo(f"wrote {shown}: calibration.json, report.md, calibration.png" + (", calibrated/" if doc["ok"] else "")

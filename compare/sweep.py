@@ -107,8 +107,9 @@ def study_names():
                   if p.name.endswith(".toml") and not p.name.startswith("calibrate-"))
 
 
-def spec_path(name_or_path) -> Path:
-    """A spec by path, or a shipped study by name."""
+def spec_path(name_or_path, what="sweep spec", names=None) -> Path:
+    """A spec by path, or a shipped one (compare/studies/<name>.toml) by name; names: the
+    shipped names of this kind, for the message (default: the sweep studies)."""
     p = Path(name_or_path)
     if p.is_file() or p.suffix == ".toml":        # a folder of that name (an output folder) is not a spec
         return p
@@ -117,11 +118,11 @@ def spec_path(name_or_path) -> Path:
     if q.is_file():
         return Path(str(q))
     import difflib
-    names = study_names()
+    names = study_names() if names is None else names
     close = difflib.get_close_matches(str(name_or_path), names, n=2)
-    raise SpecError(f"{name_or_path}: no such sweep spec and no shipped study of that name"
+    raise SpecError(f"{name_or_path}: no such {what} and no shipped one of that name"
                     + (f". Did you mean {', '.join(repr(c) for c in close)}?" if close else "")
-                    + f" Shipped studies: {', '.join(names)}.")
+                    + f" Shipped: {', '.join(names)}.")
 
 
 def read_spec(path, what="sweep spec") -> dict:
