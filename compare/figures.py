@@ -9,7 +9,8 @@ import numpy as np
 
 from .match import empirical_ejecta
 
-__all__ = ["profiles", "histories", "pressure", "craters", "heap", "fem_field", "save"]
+__all__ = ["plot_profiles", "plot_rise", "plot_apex_velocity", "plot_pressure", "plot_craters", "plot_heap",
+           "plot_fem_field", "profiles", "histories", "pressure", "craters", "heap", "fem_field", "save"]
 
 RAD, FEM, OBS = "#1f77b4", "#d62728", "#2ca02c"
 RADC = "#ff7f0e"                                   # the radial model's consistent variant
@@ -65,11 +66,33 @@ def _umask():
     return m
 
 
-def profiles(series, H, path, title, labels=None):
-    """Dome profiles of each model at the apex rises H/6, H/3, H/2 over the initial ground.
-    series: [(name, colour, profiles)]; labels: the rises to draw (default every H/... one)."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(8, 4.2))
+def _series(results):
+    """[(result, colour, label)] of a mapping {label: result} (the model names radial,
+    radial_consistent and fem2d get the models' colours and labels) or of such triples."""
+    from .names import MODEL_LABELS
+    if isinstance(results, dict):
+        out, spare = [], iter(["#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"])
+        for name, r in results.items():
+            out.append((r, COLOURS.get(name) or next(spare, "k"), MODEL_LABELS.get(name, name)))
+        return out
+    return list(results)
+
+
+def _axes(ax, figsize):
+    if ax is None:
+        fig, ax = pyplot().subplots(figsize=figsize)
+    return ax
+
+
+def plot_profiles(results, H, ax=None, labels=None):
+    """Dome profiles of each result at the apex rises H/6, H/3, H/2 over the initial ground
+    (the results' `profiles`, x and z in units of H). results: {label: result}; labels: the
+    rises to draw (default all H/n ones). Returns the Axes (a new figure's when ax is None)."""
+    return _draw_profiles(_axes(ax, (8, 4.2)), [(name, col, r.profiles) for r, col, name in _series(results)],
+                          H, labels)
+
+
+def _draw_profiles(ax, series, H, labels=None):
     styles = ["-", "--", ":"]
     rises = sorted({p.label for _, _, ps in series for p in ps if p.label.startswith("H/")
                     and (labels is None or p.label in labels)}, key=lambda lab: -int(lab[2:]))
@@ -91,35 +114,58 @@ def profiles(series, H, path, title, labels=None):
     ax.set_xlim(0, max(1.2 * xmax / H, 1.0))
     ax.set_xlabel("distance from the axis x / H")
     ax.set_ylabel("surface height z / H")
-    ax.set_title(title)
     ax.legend(fontsize=7, ncol=2)
     ax.grid(alpha=0.3)
+    return ax
+
+
+def profiles(series, H, path, title, labels=None):
+    """profiles.png: series [(name, colour, profiles)] (plot_profiles)."""
+    fig, ax = pyplot().subplots(figsize=(8, 4.2))
+    _draw_profiles(ax, series, H, labels)
+    ax.set_title(title)
     return save(fig, path)
 
 
+def plot_rise(results, H, ax=None):
+    """Apex rise / H against time of each result with a history (dotted: its breakdown).
+    results: {label: result}; returns the Axes."""
+    ax = _axes(ax, (5, 3.8))
+    for r, col, name in _series(results):
+        if r is not None and r.history is not None:
+            ax.plot(r.history["time"], np.asarray(r.history["apex_rise"]) / H, color=col, label=name)
+            ax.axvline(r.breakdown_time, color=col, ls=":", lw=0.8)
+    return _finish(ax, "apex rise / H")
+
+
+def plot_apex_velocity(results, ax=None):
+    """Apex velocity [m/s] against time of each result with a history (dotted: its breakdown)."""
+    ax = _axes(ax, (5, 3.8))
+    for r, col, name in _series(results):
+        if r is not None and r.history is not None:
+            ax.plot(r.history["time"], r.history["apex_velocity"], color=col, label=name)
+            ax.axvline(r.breakdown_time, color=col, ls=":", lw=0.8)
+    return _finish(ax, "apex velocity [m/s]")
+
+
+def _finish(ax, ylabel):
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
+
+
 def histories(curves, H, path, title):
-    """Apex rise and apex velocity against time: curves [(result or None, colour, name)]."""
-    plt = pyplot()
-    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
-    for r, col, name in curves:
-        if r is None or r.history is None:
-            continue
-        h = r.history
-        ax[0].plot(h["time"], np.asarray(h["apex_rise"]) / H, color=col, label=name)
-        ax[1].plot(h["time"], h["apex_velocity"], color=col, label=name)
-        for a in ax:
-            a.axvline(r.breakdown_time, color=col, ls=":", lw=0.8)
-    ax[0].set_ylabel("apex rise / H")
-    ax[1].set_ylabel("apex velocity [m/s]")
-    for a in ax:
-        a.set_xlabel("time [s]")
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
+    """histories.png: apex rise and apex velocity; curves [(result or None, colour, name)]."""
+    fig, ax = pyplot().subplots(1, 2, figsize=(10, 3.8))
+    plot_rise(curves, H, ax=ax[0])
+    plot_apex_velocity(curves, ax=ax[1])
     fig.suptitle(title + " (dotted: breakdown)", fontsize=10)
     return save(fig, path)
 
 
-def _log_axes(fig, ax, xlabel, ylabel, title, path, plain=False):
+def _log_axes(ax, xlabel, ylabel, plain=False):
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_yscale("log")
@@ -131,54 +177,84 @@ def _log_axes(fig, ax, xlabel, ylabel, title, path, plain=False):
         ax.tick_params(axis="y", which="minor", labelsize=7)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
+    return ax
+
+
+def plot_pressure(results, ax=None):
+    """Cavity pressure [kPa] against time (log scale) of each result with a history."""
+    ax = _axes(ax, (6, 3.8))
+    for r, col, name in _series(results):
+        if r is not None and r.history is not None:
+            ax.plot(r.history["time"], np.asarray(r.history["cavity_pressure"]) / 1e3, color=col, label=name)
+    return _log_axes(ax, "time [s]", "cavity pressure [kPa]", plain=True)
+
+
+def pressure(curves, path, title):
+    """pressure.png; curves [(result or None, colour, name)]."""
+    fig, ax = pyplot().subplots(figsize=(6, 3.8))
+    plot_pressure(curves, ax=ax)
     ax.set_title(title, fontsize=10)
     return save(fig, path)
 
 
-def pressure(curves, path, title):
-    """Cavity pressure against time: curves [(result or None, colour, name)]."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6, 3.8))
-    for r, col, name in curves:
-        if r is None or r.history is None:
-            continue
-        ax.plot(r.history["time"], np.asarray(r.history["cavity_pressure"]) / 1e3, color=col, label=name)
-    return _log_axes(fig, ax, "time [s]", "cavity pressure [kPa]", title, path, plain=True)
+def plot_craters(results, observed=None, glasstone=None, ax=None):
+    """Bars of each result's crater radius R+ and final radius, with the observed radius and
+    Glasstone's (if given, m). results: {label: result}; returns the Axes."""
+    bars = []
+    for r, col, name in _series(results):
+        if r is not None:
+            bars += [(f"{name} R+", r.crater_radius, col), (f"{name} final", r.crater_radius_final, col)]
+    if observed:
+        bars.append(("observed", observed, OBS))
+    if glasstone:
+        bars.append(("Glasstone", glasstone, "#7f7f7f"))
+    return _draw_bars(_axes(ax, (7, 3.6)), bars)
 
 
-def craters(entries, path, title):
-    """Bars of crater radii: entries of (label, value [m], colour)."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7, 3.6))
-    labels = [e[0] for e in entries]
+def _draw_bars(ax, entries):
     vals = [e[1] for e in entries]
     ax.bar(range(len(vals)), vals, color=[e[2] for e in entries])
     for i, v in enumerate(vals):
         ax.text(i, v, f"{v:.3g}", ha="center", va="bottom", fontsize=8)
     ax.set_xticks(range(len(vals)))
-    ax.set_xticklabels(labels, rotation=20, ha="right", fontsize=8)
+    ax.set_xticklabels([e[0] for e in entries], rotation=20, ha="right", fontsize=8)
     ax.set_ylabel("crater radius [m]")
-    ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3, axis="y")
+    return ax
+
+
+def craters(entries, path, title):
+    """craters.png: bars of entries (label, value [m], colour)."""
+    fig, ax = pyplot().subplots(figsize=(7, 3.6))
+    _draw_bars(ax, entries)
+    ax.set_title(title, fontsize=10)
     return save(fig, path)
 
 
-def heap(curves, R_ref, D_ref, path, title):
-    """Heap thickness against distance, each model (curves [(result or None, colour, name)]),
-    with the empirical ejecta law."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7, 3.8))
+def plot_heap(results, R=None, D=None, ax=None):
+    """Ejecta heap thickness against distance of each result with a heap (solved with
+    heap=True), with the empirical law 0.9 D (R/r)^3.86 beyond 1.8 R where the crater radius R
+    and depth D are given (m). Returns the Axes."""
+    ax = _axes(ax, (7, 3.8))
     top = 0.0
-    for r, col, name in curves:
+    for r, col, name in _series(results):
         if r is None or r.heap_x is None:
             continue
         ax.plot(r.heap_x, r.heap_h, color=col, label=name)
         top = max(top, float(r.heap_x[-1]))
-    if R_ref and D_ref:
-        xs = np.linspace(1.8 * R_ref, max(top, 4 * R_ref), 200)
-        ax.plot(xs, empirical_ejecta(xs, R_ref, D_ref), color=OBS, ls="--",
-                label=f"0.9 D (R/r)^3.86 (R = {R_ref:.3g} m, D = {D_ref:.3g} m)")
-    return _log_axes(fig, ax, "distance from the epicentre [m]", "heap thickness [m]", title, path)
+    if R and D:
+        xs = np.linspace(1.8 * R, max(top, 4 * R), 200)
+        ax.plot(xs, empirical_ejecta(xs, R, D), color=OBS, ls="--",
+                label=f"0.9 D (R/r)^3.86 (R = {R:.3g} m, D = {D:.3g} m)")
+    return _log_axes(ax, "distance from the epicentre [m]", "heap thickness [m]")
+
+
+def heap(curves, R_ref, D_ref, path, title):
+    """heap.png; curves [(result or None, colour, name)]."""
+    fig, ax = pyplot().subplots(figsize=(7, 3.8))
+    plot_heap(curves, R_ref, D_ref, ax=ax)
+    ax.set_title(title, fontsize=10)
+    return save(fig, path)
 
 
 def fem_field(fem, path, title, H):
@@ -226,19 +302,32 @@ def _fem_field_pyvista(fr, path, title, H):
     return path
 
 
-def _fem_field_mpl(fr, path, title, H):
-    plt = pyplot()
+def plot_fem_field(fem, H, ax=None):
+    """The finite-element medium at breakdown around the dome (r < 3 H, z > -2.5 H), coloured
+    by the accumulated plastic shear strain on a log scale (matplotlib). fem: a fem2d result
+    with breakdown_fields. Returns the Axes."""
+    if getattr(fem, "breakdown_fields", None) is None:
+        raise ValueError("plot_fem_field: the result has no breakdown fields (an interrupted or failed run)")
+    return _draw_fem_field(_axes(ax, (9, 5)), fem.breakdown_fields, H)
+
+
+def _draw_fem_field(ax, fr, H):
     from matplotlib.tri import Triangulation
     dl = fr["doflocs"]
     nv = dl.shape[1] - fr["ub_facet"].shape[1]
     tri = Triangulation(dl[0, :nv], dl[1, :nv], fr["t"].T)
-    fig, ax = plt.subplots(figsize=(9, 5))
     c = ax.tripcolor(tri, facecolors=np.log10(np.maximum(fr["gp"], 1e-3)), cmap="viridis", vmin=-3.0)
-    fig.colorbar(c, ax=ax, label="log10 accumulated plastic shear strain (below -3: elastic)")
+    ax.figure.colorbar(c, ax=ax, label="log10 accumulated plastic shear strain (below -3: elastic)")
     ax.set_aspect("equal")
     ax.set_xlim(0, 3 * H)
     ax.set_ylim(-2.5 * H, 0.8 * H)
     ax.set_xlabel("r [m]")
     ax.set_ylabel("z [m]")
+    return ax
+
+
+def _fem_field_mpl(fr, path, title, H):
+    fig, ax = pyplot().subplots(figsize=(9, 5))
+    _draw_fem_field(ax, fr, H)
     ax.set_title(title, fontsize=10)
     return save(fig, path)
