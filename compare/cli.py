@@ -5,6 +5,9 @@
     compare convergence SCENE [--cells 25,50,...] [--resolutions coarse,medium,fine] [--out DIR] [--reuse]
     compare sweep SPEC [--out DIR] [--scheduler ADDRESS] [--workers N]
     compare decompose SCENE [--resolution coarse|medium|fine] [--cells N] [--out DIR]
+    compare calibrate SPEC [--out DIR] [--workers N | --scheduler ADDRESS]
+    compare docs [PAGE] [--path]
+    (-q quiet, -v verbose: before or after the command)
 
 Bad input (an unknown scene, a bad value, an unknown key or option, an unreadable file) ends
 with exit status 2 and one message naming the file, the key and what is allowed; no traceback.
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import logging
 import sys
 from pathlib import Path
 
@@ -83,72 +87,134 @@ def _choice(options):
     return f
 
 
+EXIT = ("exit status: 0 done; 2 bad input (an unknown scene, key, value or option, an unreadable file, an "
+        "output folder holding files compare did not write) or a failure of the environment, one line on "
+        "stderr; 130 Ctrl-C, 143 SIGTERM (what was finished is kept, said on stderr); 1 an internal error")
+
+
+def _epilog(outputs, docs, exit_extra=""):
+    return (f"outputs: {outputs}\n\n{EXIT}{exit_extra}.\n\n"
+            f"documentation: `compare docs {docs}` (docs/{docs}.md); `compare docs` lists the pages")
+
+
+def _common():
+    """-q / -v, accepted before and after the command."""
+    c = argparse.ArgumentParser(add_help=False)
+    c.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                   help="only warnings and errors: no progress, no summaries")
+    c.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS,
+                   help="more detail: fem2d's steps (Newton iterations, step size) on stderr")
+    return c
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="compare", description="Ejection explosions: the radial model of Guzhov & "
-                "Korotkov (1975) and its finite-element reference, side by side.")
+    common = _common()
+    fmt = argparse.RawDescriptionHelpFormatter
+    p = _Parser(prog="compare", parents=[common], formatter_class=fmt,
+                description="Ejection explosions: the radial model of Guzhov & Korotkov (1975) and its "
+                "finite-element reference, side by side.",
+                epilog="Progress: a bar on a terminal, a line every few seconds elsewhere (a pipe, a batch job, "
+                "CI); -q hides it.\n" + EXIT + ".\n\ndocumentation: `compare docs` (the pages of docs/, shipped "
+                "with the package); `compare COMMAND --help`")
     p.add_argument("--version", action="version", version=f"%(prog)s {radial.__version__}")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
     sub.required = True
-    sub.add_parser("list", help="the shipped scenes, one a line, with title and source")
-    r = sub.add_parser("run", help="run a scene with both models (or --only one) and write the outputs")
+    add = lambda name, **kw: sub.add_parser(name, parents=[common], formatter_class=fmt, **kw)  # noqa: E731
+    ls = add("list", help="the shipped scenes, studies and calibrations, one a line, with title and source",
+             epilog="outputs: the list on stdout; `compare list scenes` prints the scenes alone (a name, title and "
+             "source a line, for scripts).\n\n" + EXIT + ".")
+    ls.add_argument("what", nargs="?", default="all", type=_choice(("all", "scenes", "studies", "calibrations")),
+                    metavar="{all,scenes,studies,calibrations}", help="what to list (default: all)")
+    models = "{" + ",".join(MODELS) + "}"
+    res = "{" + ",".join(RESOLUTIONS) + "}"
+    r = add("run", help="run a scene with both models (or --only one) and write the outputs",
+            epilog=_epilog("into --out (default runs/<scene>/), written into a temporary folder and moved into "
+                           "place when complete: metrics.json (every number), report.md (tables, figures, "
+                           "provenance), PNG figures, radial.pvd / radial_consistent.pvd / fem2d.pvd with their .vtu "
+                           "frames, <model>_crater.vtu, open_in_paraview.py, scene.toml (the resolved scene). Ctrl-C "
+                           "during fem2d keeps the finished frames, marked incomplete", "usage"))
     r.add_argument("scene", help="a shipped scene's name (see `compare list`) or a path to a TOML file")
-    r.add_argument("--only", type=_choice(MODELS), help="run only this model: radial (the paper variant), "
-                   "radial_consistent (the consistent variant) or fem2d (default: all three)")
-    r.add_argument("--resolution", type=_choice(RESOLUTIONS), default=DEFAULT_RESOLUTION,
-                   help=f"fem2d mesh preset (default: {DEFAULT_RESOLUTION})")
-    r.add_argument("--cells", type=_cells, default=200, help="radial model: cells in theta (default 200)")
-    r.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>/)")
+    r.add_argument("--only", type=_choice(MODELS), metavar=models, help="run only this model: radial (the paper "
+                   "variant), radial_consistent (the consistent variant) or fem2d (default: all three)")
+    r.add_argument("--resolution", type=_choice(RESOLUTIONS), default=DEFAULT_RESOLUTION, metavar=res,
+                   help=f"fem2d mesh preset (default: {DEFAULT_RESOLUTION}, 0.5%% from fine in R+; medium about 6 "
+                   "min for Schooner, fine about an hour)")
+    r.add_argument("--cells", type=_cells, default=200, metavar="N",
+                   help=f"radial model: cells in theta, {radial.VERIFIED_CELLS[0]} to {radial.VERIFIED_CELLS[1]} "
+                   "(default 200)")
+    r.add_argument("--out", type=Path, default=None, metavar="DIR", help="output folder (default runs/<scene name>/)")
     r.add_argument("--force", action="store_true", help="replace an output folder of another compare command (never a folder with files compare did not write)")
     r.add_argument("--timing", type=_timing, default=1, metavar="N",
-                   help="time the radial model over N plain solves (the median; default 1)")
-    r.add_argument("--revolve", type=_revolve, default=0,
-                   help="write the radial model's VTK revolved into 3D with this many sectors (default 0: planar)")
-    c = sub.add_parser("convergence", help="speed against error: the radial model at 25 to 800 cells and fem2d at "
-                       "its presets, against the finest fem2d run")
+                   help="time the radial model over N plain solves (the median; 1 to 1000, default 1)")
+    r.add_argument("--revolve", type=_revolve, default=0, metavar="SECTORS",
+                   help="write the radial model's VTK revolved into 3D with this many sectors (0 to 360; default 0: "
+                   "planar)")
+    c = add("convergence", help="speed against error: the radial model at 25 to 800 cells and fem2d at "
+            "its presets, against the finest fem2d run",
+            epilog=_epilog("into --out (default runs/<scene>/convergence/): convergence.json, convergence.md (the "
+                           "table), convergence.png, fem2d_<preset>.json (each fem2d run, for --reuse)", "verification"))
     c.add_argument("scene", help="a shipped scene's name or a path to a TOML file")
-    c.add_argument("--cells", type=_list_of(_cells, "--cells"), default=RADIAL_CELLS,
+    c.add_argument("--cells", type=_list_of(_cells, "--cells"), default=RADIAL_CELLS, metavar="N,N,...",
                    help=f"radial resolutions, comma-separated (default {','.join(map(str, RADIAL_CELLS))})")
-    c.add_argument("--resolutions", type=_list_of(_choice(RESOLUTIONS), "--resolutions"),
-                   default=RESOLUTIONS, help="fem2d presets, comma-separated, coarse to fine (default all three; "
-                   "fine takes about an hour); 'none' for the radial model only")
-    c.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>/convergence/)")
+    c.add_argument("--resolutions", type=_list_of(_choice(RESOLUTIONS), "--resolutions"), metavar="R,R,...",
+                   default=RESOLUTIONS, help=f"fem2d presets of {res}, comma-separated, coarse to fine (default all "
+                   "three; fine takes about an hour); 'none' for the radial model only")
+    c.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default runs/<scene name>/convergence/)")
     c.add_argument("--force", action="store_true", help="replace an output folder of another compare command (never a folder with files compare did not write)")
     c.add_argument("--reuse", action="store_true",
                    help="take fem2d runs kept in the output folder (fem2d_<preset>.json) instead of running them")
-    w = sub.add_parser("sweep", help="many variants of a scene from a sweep spec (TOML), on a local process pool "
-                       "or a Dask cluster; results.csv, resumable")
-    w.add_argument("spec", help="a sweep spec: a path, or the name of a shipped study (see docs/studies.md)")
-    w.add_argument("--out", type=Path, default=None, help="output folder (default runs/sweeps/<spec name>/)")
+    w = add("sweep", help="many variants of a scene from a sweep spec (TOML), on a local process pool "
+            "or a Dask cluster; results.csv, resumable",
+            epilog=_epilog("into --out (default runs/sweeps/<spec name>/): results.csv (a row a variant, written "
+                           "as the variants finish: a stopped sweep is taken up where it stopped), sweep.json "
+                           "(the spec, provenance, the options)", "studies"))
+    w.add_argument("spec", help="a sweep spec: a path, or the name of a shipped study (`compare list studies`)")
+    w.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default runs/sweeps/<spec name>/)")
     w.add_argument("--force", action="store_true", help="start afresh in an output folder of compare that holds "
                    "another sweep's results or another command's outputs (never one with files compare did not write)")
     w.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on this Dask distributed scheduler (e.g. tcp://host:8786) instead of local processes")
-    w.add_argument("--workers", type=_workers, default=None,
-                   help="local processes (default: the machine's cores; 1 runs in this process)")
-    d = sub.add_parser("decompose", help="the gap between the radial model and fem2d, split into parts: fem2d with "
-                       "one more of the radial model's assumptions switched on at each link of a chain")
+    w.add_argument("--workers", type=_workers, default=None, metavar="N",
+                   help="local processes (default: the CPUs this process may use; 1 runs in this process)")
+    d = add("decompose", help="the gap between the radial model and fem2d, split into parts: fem2d with "
+            "one more of the radial model's assumptions switched on at each link of a chain",
+            epilog=_epilog("into --out (default runs/<scene>-decompose/): decompose.json, decompose.md (the table), "
+                           "decompose.png", "usage", "; 1 a link failed or the reference has no crater (the outputs "
+                           "are written all the same and say which parts are undefined)"))
     d.add_argument("scene", help="a shipped scene's name or a path to a TOML file")
-    d.add_argument("--resolution", type=_choice(RESOLUTIONS), default=DECOMPOSE_RESOLUTION,
+    d.add_argument("--resolution", type=_choice(RESOLUTIONS), default=DECOMPOSE_RESOLUTION, metavar=res,
                    help=f"fem2d mesh preset of every fem2d link (default: {DECOMPOSE_RESOLUTION}; seven fem2d runs)")
-    d.add_argument("--cells", type=_cells, default=200, help="radial model: cells in theta (default 200)")
-    d.add_argument("--out", type=Path, default=None, help="output folder (default runs/<scene name>-decompose/)")
+    d.add_argument("--cells", type=_cells, default=200, metavar="N", help="radial model: cells in theta (default 200)")
+    d.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default runs/<scene name>-decompose/)")
     d.add_argument("--force", action="store_true", help="replace an output folder of another compare command "
                    "(never a folder with files compare did not write)")
-    k = sub.add_parser("calibrate", help="fit scene keys of one model to the observed craters of several scenes "
-                       "(bounded least squares); calibration.json, calibrated/<scene>.toml, report.md; resumable")
-    k.add_argument("spec", help="a calibration spec: a path, or the name of a shipped one (calibrate-sand, "
-                   "calibrate-field, calibrate-field-consistent, calibrate-field-fem2d; docs/calibration.md has the "
-                   "format). Exit status 0 fitted (warnings aside), 1 no answer (no crater at the optimum), 2 bad "
-                   "input, 130 Ctrl-C (the evaluations are kept: run again to go on)")
-    k.add_argument("--out", type=Path, default=None, help="output folder (default runs/calibrations/<spec name>/)")
+    k = add("calibrate", help="fit scene keys of one model to the observed craters of several scenes "
+            "(bounded least squares); calibration.json, calibrated/<scene>.toml, report.md; resumable",
+            epilog=_epilog("into --out (default runs/calibrations/<spec name>/): calibration.json (the fit, its "
+                           "intervals, provenance), calibrated/<scene>.toml (only when the fit has an answer), "
+                           "report.md, calibration.png, evaluations.json (every model run, for resuming)",
+                           "calibration", "; 1 no answer (no crater or a failed run at the optimum); Ctrl-C keeps "
+                           "the evaluations: run again to go on"))
+    k.add_argument("spec", help="a calibration spec: a path, or the name of a shipped one (`compare list "
+                   "calibrations`; docs/calibration.md has the format)")
+    k.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default runs/calibrations/<spec name>/)")
     k.add_argument("--force", action="store_true", help="start afresh in an output folder of compare that holds "
                    "another calibration's or another command's outputs (never one with files compare did not write)")
     g = k.add_mutually_exclusive_group()
     g.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="evaluate on this Dask distributed scheduler instead of local processes")
-    g.add_argument("--workers", type=_workers, default=None,
+    g.add_argument("--workers", type=_workers, default=None, metavar="N",
                    help="local processes (default: 1, this process, for the radial models, whose runs take "
                    "milliseconds; the CPUs this process may use for fem2d)")
+    o = add("docs", help="the documentation shipped with the package: list the pages, print one, or its path",
+            epilog="outputs: the page's text (or the list of pages) on stdout.\n\n" + EXIT + ".")
+    o.add_argument("page", nargs="?", default=None, help="a page name (e.g. usage, theory, scene-format); "
+                   "default: the list of pages")
+    o.add_argument("--path", action="store_true", help="print the page's file path (or the folder's) instead")
     return p
 
 
@@ -177,15 +243,60 @@ def cmd_decompose(args) -> int:
     return 0 if d["summary"]["status"] == "ok" else DECOMPOSITION_FAILED
 
 
+LOG = logging.getLogger("compare")        # the commands' lines (echo); -q / -v set its level
+
+
 def echo(*a, **k):
-    """print() for the commands' progress lines; a reader that went away (`| head`, a closed
-    pager) silences it instead of stopping the run: the outputs are written all the same."""
-    try:
-        print(*a, **k, flush=True)
-    except BrokenPipeError:
-        import os
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())        # later writes and the flush at exit go nowhere
+    """The commands' lines, through the logger "compare": a line that starts with "warning:"
+    at level WARNING (shown with -q), the others at INFO. The command line's handler writes
+    them on stdout; a reader that went away (`| head`, a closed pager) silences it instead of
+    stopping the run: the outputs are written all the same."""
+    msg = k.get("sep", " ").join(str(x) for x in a)
+    (LOG.warning if msg.startswith("warning:") else LOG.info)(msg)
+
+
+class _Stream(logging.Handler):
+    """A handler on sys.stdout or sys.stderr as they are at each record (a caller's redirect,
+    pytest's capture), the message alone; a closed pipe sends later writes to /dev/null."""
+
+    def __init__(self, name):
+        super().__init__()
+        self.stream_name = name
+
+    def emit(self, record):
+        stream = getattr(sys, self.stream_name)
+        try:
+            stream.write(self.format(record) + "\n")
+            stream.flush()
+        except BrokenPipeError:
+            import os
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            try:
+                os.dup2(devnull, stream.fileno())        # later writes and the flush at exit go nowhere
+            except (OSError, ValueError):
+                pass
+        except ValueError:                                 # a closed stream
+            pass
+
+
+_HANDLERS = {}
+
+
+def configure_logging(verbosity=0):
+    """The command line's logging: the commands' lines (logger "compare") on stdout, progress
+    lines ("ejecta.progress") and fem2d's step lines ("fem2d", with -v) on stderr.
+    verbosity: -1 quiet (warnings and errors only, no progress), 0 normal, 1 or more verbose."""
+    from radial._progress import set_quiet
+    level = logging.WARNING if verbosity < 0 else logging.DEBUG if verbosity > 0 else logging.INFO
+    for name, stream, lvl in (("compare", "stdout", level), ("ejecta.progress", "stderr", level),
+                              ("fem2d", "stderr", logging.DEBUG if verbosity > 0 else logging.WARNING)):
+        lg = logging.getLogger(name)
+        h = _HANDLERS.setdefault(name, _Stream(stream))
+        if h not in lg.handlers:
+            lg.addHandler(h)
+        lg.setLevel(lvl)
+        lg.propagate = False                               # not twice where the caller logs too
+    set_quiet(verbosity < 0)
 
 
 def cmd_sweep(args) -> int:
@@ -222,10 +333,64 @@ def cmd_convergence(args) -> int:
 
 
 def cmd_list(args) -> int:
-    for name in scene_names():
-        s = load_scene(name)
-        src = s.source.get("scene", "")
-        echo(f"{name:16s} {s.title}" + (f"  [{src}]" if src else ""))
+    from .calibrate import calibration_names
+    from .sweep import read_spec, spec_path, study_names
+    what = args.what
+    if what in ("all", "scenes"):                # the scenes first, a line each, as before studies were listed
+        names = scene_names()
+        width = max(16, *(len(n) for n in names))
+        for name in names:
+            s = load_scene(name)
+            src = s.source.get("scene", "")
+            echo(f"{name:{width}s} {s.title}" + (f"  [{src}]" if src else ""))
+    for kind, names, cmd, how in (("studies", study_names, "compare sweep NAME", "sweep spec"),
+                                  ("calibrations", calibration_names, "compare calibrate NAME", "calibration spec")):
+        if what not in ("all", kind):
+            continue
+        if what == "all":
+            echo(f"\n{kind} ({cmd}; docs/{'studies' if kind == 'studies' else 'calibration'}.md):")
+        for name in names():
+            title = read_spec(spec_path(name, how)).get("title", "")
+            echo(("  " if what == "all" else "") + f"{name:36s} {title}")
+    return 0
+
+
+DOCS = "compare.docs"        # docs/ of the repository, shipped in the wheel as this package's data
+
+
+def _doc_pages():
+    """(the folder, {page name: file}) of the installed docs, or of docs/ beside the package in
+    a source checkout (an editable install does not map compare.docs)."""
+    from importlib import resources
+    try:
+        root = resources.files(DOCS)
+        next(iter(root.iterdir()))
+    except (ModuleNotFoundError, StopIteration, OSError, TypeError):
+        root = Path(__file__).resolve().parent.parent / "docs"
+        if not root.is_dir():
+            return None, {}
+    return root, {p.name[:-3]: p for p in sorted(root.iterdir(), key=lambda q: q.name) if p.name.endswith(".md")}
+
+
+def cmd_docs(args) -> int:
+    root, pages = _doc_pages()
+    if not pages:
+        raise UsageError("compare docs: the documentation is not installed with this copy of compare")
+    if args.page is None:
+        if args.path:
+            echo(str(root))
+            return 0
+        for name, p in pages.items():
+            first = next((ln.lstrip("# ").strip() for ln in p.read_text(encoding="utf-8").splitlines() if ln.strip()), "")
+            echo(f"{name:16s} {first}")
+        echo(f"\n`compare docs PAGE` prints one; the files: {root}")
+        return 0
+    name = args.page[:-3] if args.page.endswith(".md") else args.page
+    if name not in pages:
+        close = difflib.get_close_matches(name, list(pages), n=1)
+        raise UsageError(f"compare docs {args.page!r}: no such page" + (f" (did you mean '{close[0]}'?)" if close else "")
+                         + f"; the pages are {', '.join(pages)}")
+    echo(str(pages[name]) if args.path else pages[name].read_text(encoding="utf-8").rstrip("\n"))
     return 0
 
 
@@ -287,7 +452,8 @@ def main(argv=None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        return {"list": cmd_list, "run": cmd_run, "convergence": cmd_convergence,
+        configure_logging(-1 if getattr(args, "quiet", False) else getattr(args, "verbose", 0) or 0)
+        return {"docs": cmd_docs, "list": cmd_list, "run": cmd_run, "convergence": cmd_convergence,
                 "sweep": cmd_sweep, "decompose": cmd_decompose, "calibrate": cmd_calibrate}[args.command](args)
     except (UsageError, SceneError, OutputError, radial.SolverOptionError) as e:
         with _Stopping(restore=argv is not None):

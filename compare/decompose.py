@@ -415,10 +415,8 @@ def figure(d, path):
 # -- the command -----------------------------------------------------------------------------
 
 def _progress_line(*a):
-    try:
-        print(*a, file=sys.stderr, flush=True)
-    except (BrokenPipeError, ValueError):
-        pass
+    from radial._progress import line
+    line(" ".join(str(x) for x in a))
 
 
 def run_decompose(scene, out, resolution=DECOMPOSE_RESOLUTION, cells=200, force=False, echo=print,

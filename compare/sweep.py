@@ -425,35 +425,6 @@ def _parse_row(fields, cols, spec):
 _WORDS = set(RADIAL_OUTCOMES)           # a kept row's outcome: fem2d rows are never 'interrupted'
 
 
-class _Progress:
-    def __init__(self, total, done, stream=None, enabled=None):
-        self.total, self.done0, self.done = total, done, done
-        self.t0 = _time.perf_counter()
-        self.stream = stream = sys.stderr if stream is None else stream    # the one in use now, not at import
-        self.enabled = stream.isatty() if enabled is None else enabled
-        self.last = 0.0
-
-    def update(self, n, force=False):
-        self.done += n
-        now = _time.perf_counter()
-        if not self.enabled or (now - self.last < 0.2 and not force):
-            return
-        self.last = now
-        el = now - self.t0
-        rate = (self.done - self.done0) / el if el > 0 else 0.0
-        left = (self.total - self.done) / rate if rate > 0 else float("inf")
-        frac = self.done / self.total if self.total else 1.0
-        bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
-        eta = f"{left:.0f} s" if math.isfinite(left) else "?"
-        self.stream.write(f"\r[{bar}] {self.done}/{self.total} variants, {rate:.0f}/s, {eta} left ")
-        self.stream.flush()
-
-    def close(self):
-        if self.enabled:
-            self.update(0, force=True)
-            self.stream.write("\n")
-
-
 def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print, progress=None,
               max_variants=None, force=False) -> dict:
     """Run a sweep (a SweepSpec or a spec path) into the folder out; returns its summary.
@@ -515,7 +486,8 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
         per = 1 if "fem2d" in spec.models else 64
         chunk = max(1, min(per, math.ceil(len(todo) / (4 * (workers or _cpus()))) or 1))
     chunks = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
-    prog = _Progress(n_total, len(rows), enabled=progress)
+    from radial._progress import Progress
+    prog = Progress(f"sweep {spec.name}", total=n_total, unit="variants", initial=len(rows), enabled=progress)
     last_write = [_time.perf_counter()]
 
     def save(force=False):
@@ -528,7 +500,7 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
         for r in result:
             walls[r["variant"]] = r.pop("_wall")
             rows[r["variant"]] = r
-        prog.update(len(result))
+        prog.update(len(rows))
         save()
 
     args = (base_dict, spec.path, spec.models, spec.cells, spec.resolution, spec.keys)
@@ -553,7 +525,7 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
 
 def _keep_rows(e, prog, save, folder, out, rows, n_total):
     """The last save of an interrupted or failed sweep, and the line that says what was kept."""
-    prog.close()
+    prog.close(f"stopped at {len(rows)} of {n_total} variants")
     try:
         save(force=True)
         kept = f"{len(rows)} of {n_total} variants kept in results.csv (run the same command again to go on)"
@@ -569,7 +541,8 @@ def _summary(spec, todo, rows, n_total, t0, echo, table_path):
     wall = _time.perf_counter() - t0
     ran = len(todo)
     summary = {"variants": n_total, "ran": ran, "wall_time": wall,
-               "rate": ran / wall if wall > 0 else None, "complete": len(rows) == n_total}
+               "rate": ran / wall if wall > 0 else None, "complete": len(rows) == n_total,
+               "table": str(table_path)}                # results.csv (compare.tables.sweep_frame takes the summary)
     echo(f"wrote {table_path}: {len(rows)} of {n_total} variants; {ran} run in {wall:.1f} s"
          + ((f" ({ran / wall:.0f} variants/s)" if ran / wall >= 1 else f" ({wall / ran:.0f} s a variant)")
             if wall > 0 and ran else ""))

@@ -37,8 +37,8 @@ controller owns the output times and frames:
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
-import sys
 import time as _time
 from types import SimpleNamespace
 
@@ -56,6 +56,8 @@ from .presets import PRESETS
 from .stepper import Material, Setup, Simulation, State, StepFailed, dof_positions
 from .switches import DEFAULTS as SWITCH_DEFAULTS
 from .switches import angle_from_vertical, check_switches, point_mass_factor
+
+_LOG = logging.getLogger("fem2d")       # -v: a line a step (compare run -v)
 
 __all__ = ["PRESETS", "solve", "FemResult", "Interrupted", "OUTCOMES"]
 
@@ -273,29 +275,16 @@ def material_rays(state, H, rho, n_bins, theta_max):
 # ------------------------------------------------------------------------------ the run
 
 
-class _Progress:
-    def __init__(self, enabled, target):
-        self.on = enabled
-        self.target = target
-        self.t0 = _time.perf_counter()
-        self.last = 0.0
+def _progress(enabled):
+    """fem2d's progress (radial._progress: a bar on a terminal or in a notebook, a plain line
+    every few seconds anywhere else): the fraction of the apex rise to breakdown, with the
+    step, the simulated time, the apex rise and the remeshes."""
+    from radial._progress import Progress
+    return Progress("fem2d", total=1.0, unit="of the rise to breakdown", enabled=enabled, percent=True)
 
-    def update(self, rise, t, steps, remeshes, force=False):
-        if not self.on:
-            return
-        now = _time.perf_counter()
-        if not force and now - self.last < 0.5:
-            return
-        self.last = now
-        f = max(0.0, min(1.0, rise / self.target)) if self.target > 0 else 0.0
-        bar = "#" * int(30 * f) + "." * (30 - int(30 * f))
-        sys.stderr.write(f"\r  fem2d [{bar}] rise {100 * f:5.1f}% of breakdown  t = {t:.4g} s  "
-                         f"steps {steps}  remeshes {remeshes}  {now - self.t0:6.0f} s ")
-        sys.stderr.flush()
 
-    def close(self):
-        if self.on:
-            sys.stderr.write("\n")
+def _progress_text(steps, t, rise, H, remeshes):
+    return f"step {steps}, t = {t:.4g} s, apex rise {rise / H:.3g} H, {remeshes} remeshes"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -365,7 +354,7 @@ class DomeRun:
         self.t_max = max_time(values, self.p1_0)
         self.max_steps, self.motion = max_steps, motion
         self.remesh_angle, self.remesh_ratio = remesh_angle, remesh_ratio
-        self.progress = _Progress(sys.stderr.isatty() if progress is None else progress, self.rise_break)
+        self.progress = _progress(progress)
         self.notes = []
         if values["medium.cohesion"] <= 0.0 and values["medium.friction"] <= 0.0:
             self.notes.append("the medium has no strength (c = k = 0): the gas pushing it is Rayleigh-Taylor "
@@ -494,7 +483,13 @@ class DomeRun:
             self.krise += 1
         if step.hit is not None:
             self._outputs_at(step.hit, state, z_new)
-        self.progress.update(z_new, state.t, self.steps, self.remeshes)
+        f = max(0.0, min(1.0, z_new / self.rise_break)) if self.rise_break > 0 else 0.0
+        self.progress.update(f, _progress_text(self.steps, state.t, z_new, self.H, self.remeshes))
+        if _LOG.isEnabledFor(logging.DEBUG):
+            info = step.info or {}
+            _LOG.debug("fem2d step %d: t = %.6g s, dt = %.3g s, apex rise %.4g m, %s Newton iterations, "
+                       "%s factorisations", self.steps, state.t, step.dt, z_new, info.get("iterations", "?"),
+                       info.get("factorisations", "?"))
 
     def _outputs_at(self, hit, state, rise):
         """The profile and the frame asked for at the output time `hit` (the state's time)."""
@@ -586,7 +581,7 @@ class DomeRun:
     # -- the result ---------------------------------------------------------------------------------
     def finish(self):
         """The FemResult of the run as it ended: at breakdown the crater by the ballistic stage."""
-        self.progress.close()
+        self.progress.close(f"{self.outcome or 'ended'}: {self.steps} steps, {self.remeshes} remeshes")
         values = self.scene.values
         state = self.sim.state
         hist = {key: np.array(val) for key, val in self.hist.items()}
@@ -662,6 +657,9 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     resolution: "coarse", "medium" or "fine" (PRESETS). motion: largest move of the surface in
     a step, as a fraction of the smallest element size at the surface. Returns a FemResult;
     Ctrl-C (KeyboardInterrupt) raises Interrupted carrying the result to the last finished step.
+    progress: None (automatic: a bar on a terminal or in a notebook, a line every few seconds
+    elsewhere, through logging when it is configured; radial._progress), False (none), True,
+    or "bar" / "lines" to force one. The logger "fem2d" at DEBUG gives a line a step.
 
     The switches towards the radial model (fem2d.switches, docs/fem2d.md; the defaults are the
     continuum): kinematics "free" | "radial" (every node moves along its ray from the charge),

@@ -122,6 +122,18 @@ class CraterResult:
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
+    def to_frame(self):
+        """The time histories as a pandas DataFrame indexed by time (radial._frames.history_frame;
+        solve with history=True; fem2d results always have them). pandas is optional:
+        pip install 'ejecta[pandas]'."""
+        from ._frames import history_frame
+        return history_frame(self.history, name=self._title())
+
+    def profiles_frame(self):
+        """The dome profiles as a long DataFrame (label, time, x, z) (radial._frames.profiles_frame)."""
+        from ._frames import profiles_frame
+        return profiles_frame(self.profiles)
+
     # what each model adds
     def _title(self) -> str:
         return "model"

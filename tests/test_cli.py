@@ -19,6 +19,13 @@ def test_list_shows_the_scenes(capsys):
     out = capsys.readouterr().out.splitlines()
     assert len(out) >= 5
     assert any(line.startswith("schooner") for line in out)
+    studies = out.index(next(ln for ln in out if ln.startswith("studies (compare sweep NAME")))
+    assert any(ln.split()[0] == "sand-404" for ln in out[:studies])
+    assert {"validity-map", "table1"} <= {ln.split()[0] for ln in out[studies:] if ln.startswith("  ")}
+    assert any(ln.split()[0] == "calibrate-sand" for ln in out if ln.startswith("  "))
+    assert main(["list", "scenes"]) == 0
+    scenes = capsys.readouterr().out.splitlines()
+    assert scenes == out[:studies - 1] and all(not ln.startswith(" ") for ln in scenes)
 
 
 def test_run_radial_writes_metrics(tmp_path, capsys):

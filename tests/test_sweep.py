@@ -143,17 +143,24 @@ def test_shipped_study_by_name(tmp_path, capsys):
     assert "Did you mean" in capsys.readouterr().err
 
 
-def test_progress_bar_shows_done_rate_and_time_left():
+def test_progress_shows_done_rate_and_time_left_of_the_variants_run_now():
+    """A resumed sweep (20 of 100 variants kept): the rate and the time left count only the
+    variants run since the start, the bar and the plain line both say it."""
     import io
-    from compare.sweep import _Progress
-    buf = io.StringIO()
-    p = _Progress(100, 20, stream=buf, enabled=True)
-    p.t0 -= 2.0                                              # 2 s have passed
-    p.update(30, force=True)
-    p.close()
-    line = buf.getvalue().strip().split("\r")[-1]
-    assert "50/100 variants" in line and "/s" in line and "s left" in line
-    assert p.done == 50
+    from radial._progress import Progress
+    for mode in ("bar", "lines"):
+        buf = io.StringIO()
+        p = Progress("sweep s", total=100, unit="variants", initial=20, stream=buf, enabled=mode)
+        p.t0 -= 2.0                                          # 2 s have passed
+        p.update(50, force=True)
+        assert p.done == 50 and 3.3 < p.left() < 3.6          # 30 run in 2 s, 50 left: 3.33 s (not 2 s)
+        p.close()
+        text = buf.getvalue()
+        if mode == "lines":
+            first = text.splitlines()[0]
+            assert "50/100 variants" in first and "/s)" in first and "left" in first, first
+        else:
+            assert "50/100" in text and "variants/s" in text
 
 
 def test_too_many_variants_and_unset_optional_keys(tmp_path):
