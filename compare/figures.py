@@ -270,35 +270,37 @@ def fem_field(fem, path, title, H):
 
 
 def _fem_field_pyvista(fr, path, title, H):
-    import pyvista as pv
-    import vtk
+    from .view3d import _check_window, _import_pyvista, _quiet_vtk
+    pv = _import_pyvista()
     from .vtk import fem_frame_mesh
-    vtk.vtkObject.GlobalWarningDisplayOff()        # the X-server probe before EGL
-    pv.OFF_SCREEN = True
     grid = pv.from_meshio(fem_frame_mesh(fr)).clip_box([3 * H, 1e9, -1e9, 1e9, -1, 1], invert=True)
     grid = grid.clip_box([-1e9, 1e9, -1e9, -2.5 * H, -1, 1], invert=True)
-    p = pv.Plotter(off_screen=True, window_size=(1100, 800))
-    # a log scale: the strain runs from 1e-3 at the edge of the plastic zone to a few at the
-    # cavity wall; the elastic material (no plastic strain) takes the lowest colour
-    gp = np.asarray(grid.cell_data["plastic_strain"], float)
-    grid.cell_data["log10 plastic strain"] = np.log10(np.maximum(gp, 1e-3))
-    top = float(np.log10(max(np.max(gp), 1e-2))) if gp.size else 0.0
-    p.add_mesh(grid, scalars="log10 plastic strain", cmap="viridis", show_edges=grid.n_cells < 3000,
-               edge_color="#444444",
-               line_width=0.3, clim=(-3.0, top),
-               scalar_bar_args=dict(title="log10 plastic strain\n(-3: elastic)", vertical=True,
-                                    position_x=0.86, position_y=0.2, height=0.6, width=0.05,
-                                    title_font_size=14, label_font_size=12, fmt="%.2g"))
-    p.add_text(title, font_size=9)
-    p.show_bounds(xtitle="r [m]", ytitle="z [m]", ztitle="", location="outer", ticks="outside",
-                  font_size=10, n_zlabels=0, fmt="%.3g")
-    p.view_xy()
-    p.reset_camera()
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.part.png")
-    p.screenshot(str(tmp))
-    p.close()
-    os.replace(tmp, path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.part")        # the temporary name of compare.outputs
+    with _quiet_vtk():                       # the X-server probe before EGL; VTK's setting put back after
+        p = pv.Plotter(off_screen=True, window_size=(1100, 800))
+        try:
+            _check_window(p)
+            # a log scale: the strain runs from 1e-3 at the edge of the plastic zone to a few at the
+            # cavity wall; the elastic material (no plastic strain) takes the lowest colour
+            gp = np.asarray(grid.cell_data["plastic_strain"], float)
+            grid.cell_data["log10 plastic strain"] = np.log10(np.maximum(gp, 1e-3))
+            top = float(np.log10(max(np.max(gp), 1e-2))) if gp.size else 0.0
+            p.add_mesh(grid, scalars="log10 plastic strain", cmap="viridis", show_edges=grid.n_cells < 3000,
+                       edge_color="#444444", line_width=0.3, clim=(-3.0, top),
+                       scalar_bar_args=dict(title="log10 plastic strain\n(-3: elastic)", vertical=True,
+                                            position_x=0.86, position_y=0.2, height=0.6, width=0.05,
+                                            title_font_size=14, label_font_size=12, fmt="%.2g"))
+            p.add_text(title, font_size=9)
+            p.show_bounds(xtitle="r [m]", ytitle="z [m]", ztitle="", location="outer", ticks="outside",
+                          font_size=10, n_zlabels=0, fmt="%.3g")
+            p.view_xy()
+            p.reset_camera()
+            p.screenshot(str(tmp))
+            os.replace(tmp, path)
+        finally:
+            p.close()
+            tmp.unlink(missing_ok=True)
     return path
 
 

@@ -319,6 +319,7 @@ def write_outputs(folder: Path, scene, run: Run, metrics, revolve=0, echo=print)
         notes.append("figures not drawn: the run was interrupted")
     elif _have("matplotlib"):
         fig = _figures(folder, scene, run, metrics)
+        fig.update(_view3d(folder, scene, run, notes, echo))
     else:
         fig = {}
         notes.append("figures not drawn: matplotlib is not installed (pip install '.[viz]')")
@@ -374,6 +375,22 @@ def _figures(folder, scene, run, metrics) -> dict:
         fig["fem_field"] = (p.name, f"The finite-element medium at breakdown, coloured by the accumulated plastic "
                                     f"shear strain on a log scale ({how})")
     return fig
+
+
+def _view3d(folder, scene, run, notes, echo) -> dict:
+    """view3d.png: the dome at breakdown and the final crater with its heap of each model,
+    revolved about the axis (compare.view3d, pyvista off screen); a note where it cannot be
+    drawn (no pyvista, no OpenGL)."""
+    from .view3d import render_3d
+    done = {MODEL_LABELS[m]: run.results[m] for m in MODELS if m in run.results}
+    try:
+        p = render_3d(done, scene["charge.depth"], folder / "view3d.png", f"{scene.name}: {scene.title}")
+    except Exception as e:                 # no pyvista or no OpenGL: the numbers and the other figures stand
+        notes.append(f"3D view not drawn: {e}")
+        echo(f"note: {notes[-1]}")
+        return {}
+    return {"view3d": (p.name, "The dome at breakdown and the final crater with its ejecta heap, each model's "
+                               "profiles revolved about the charge's axis, coloured by height / H (pyvista)")}
 
 
 def _vtk(folder, scene, run, revolve):

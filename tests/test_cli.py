@@ -338,3 +338,31 @@ def test_sweep_has_a_column_set_per_radial_variant(tmp_path, monkeypatch, capsys
         for m in ("radial", "radial_consistent"):
             assert r[f"{m}_outcome"] == "ejection" and float(r[f"{m}_crater_radius"]) > 0
     assert seen.count("paper") == 2 and seen.count("consistent") == 2
+
+
+@pytest.mark.parametrize("command", ["list", "run", "convergence", "sweep", "decompose", "calibrate", "docs"])
+def test_every_commands_help_lists_its_choices_defaults_outputs_and_exit_codes(command):
+    p = subprocess.run([sys.executable, "-m", "compare", command, "--help"], capture_output=True, text=True)
+    assert p.returncode == 0 and p.stderr == ""
+    text = " ".join(p.stdout.split())                  # argparse wraps lines
+    assert "outputs:" in text and "exit status: 0" in text and "130 Ctrl-C" in text
+    assert "-q, --quiet" in text and "-v, --verbose" in text
+    if command in ("run", "decompose"):
+        assert "{radial,radial_consistent,fem2d}" in text or command == "decompose"
+        assert "{coarse,medium,fine}" in text and "default: coarse" in text
+    if command != "list" and command != "docs":
+        assert "compare docs " in text                  # the documentation a wheel user can reach
+
+
+def test_docs_lists_and_prints_the_shipped_pages(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "compare", "docs"], capture_output=True, text=True, cwd=tmp_path)
+    names = [ln.split()[0] for ln in p.stdout.splitlines() if ln.strip() and not ln.startswith("`")]
+    assert p.returncode == 0 and {"usage", "theory", "scene-format", "limits"} <= set(names)
+    page = subprocess.run([sys.executable, "-m", "compare", "docs", "scene-format"], capture_output=True, text=True,
+                          cwd=tmp_path)
+    assert page.returncode == 0 and page.stdout.startswith("# ")
+    from pathlib import Path
+    here = Path(__file__).resolve().parent.parent / "docs" / "scene-format.md"
+    assert page.stdout.rstrip("\n") == here.read_text(encoding="utf-8").rstrip("\n")
+    bad = subprocess.run([sys.executable, "-m", "compare", "docs", "usag"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "did you mean 'usage'" in bad.stderr and "Traceback" not in bad.stderr

@@ -97,7 +97,7 @@ def test_figures_exist_and_are_images(run):
     out, _, report = run
     names = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
     assert {"profiles.png", "histories.png", "pressure.png", "craters.png", "heap.png",
-            "fem2d_breakdown.png"} <= set(names)
+            "fem2d_breakdown.png", "view3d.png"} <= set(names)
     import matplotlib.image as mpimg
     for n in names:
         img = mpimg.imread(out / n)
