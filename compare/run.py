@@ -411,3 +411,5 @@ def _vtk(folder, scene, run, revolve):
         if run.fem_done is not None:
             x, z = final_ground(ff, H)
             write_profile(folder / "fem2d_crater.vtu", x, z, {"height": z})
+    from .vtk import write_paraview_script      # the series side by side in ParaView (pvpython / pvbatch)
+    write_paraview_script(folder, {m: f"{m}.pvd" for m in (*RADIAL_VARIANTS, "fem2d") if m in run.results}, H)

@@ -137,3 +137,30 @@ def test_crater_profiles_reopen(run, name):
     z = mesh.point_data["height"]
     assert z.min() < 0                                       # the crater is below the ground
     assert pv.read(out / name).n_points == len(mesh.points)
+
+
+def test_the_paraview_script_opens_this_runs_three_series(run, tmp_path):
+    """open_in_paraview.py beside the .pvd files names exactly the run's series; where ParaView
+    is installed, pvbatch opens them side by side and saves the view (skipped elsewhere)."""
+    import os
+    import shutil
+    import subprocess
+    out, m, _ = run
+    script = out / "open_in_paraview.py"
+    text = script.read_text()
+    compile(text, str(script), "exec")
+    for series in ("radial", "radial_consistent", "fem2d"):
+        assert f"'{series}.pvd'" in text and (out / f"{series}.pvd").exists()
+    pvbatch = shutil.which("pvbatch")
+    if pvbatch is None:
+        pytest.skip("ParaView's pvbatch is not installed (Debian: apt install paraview python3-paraview xvfb)")
+    work = tmp_path / "copy"
+    shutil.copytree(out, work)
+    cmd = [pvbatch, str(work / "open_in_paraview.py")]
+    if not os.environ.get("DISPLAY") and shutil.which("xvfb-run"):
+        cmd = ["xvfb-run", "-a", "-s", "-screen 0 1920x1080x24"] + cmd
+    p = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=180)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    import matplotlib.image as mpimg
+    img = mpimg.imread(work / "paraview_view.png")[..., :3]
+    assert img.shape[1] == 3 * img.shape[0] and np.ptp(img) > 0.3
