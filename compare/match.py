@@ -101,11 +101,18 @@ def glasstone_depth(curve, energy_J, depth_m):
     return float(np.interp(d_ft, xs, ys)) * s * FT
 
 
+LIP_WINDOW = 0.1            # the lip's averaging window, in units of R_final (crater_shape)
+
+
 def crater_shape(res, H):
     """The crater of a result (either model) as its final ground draws it (radial.ballistics.
     final_ground): the depth of the cone (radial.ballistics.cone_depth), its volume
     pi R_final^2 D / 3 (= pi R+^2 H / 3, the intermediate crater's: slumping moves material, it
-    makes none) and the lip, the highest heap within [R_final, 2 R_final]. A true crater: no
+    makes none) and the lip: the highest mean heap over a window of LIP_WINDOW R_final centred
+    within [R_final, 2 R_final] (a mean, not the highest bin: where the flight distance has a
+    caustic, rays of a range of angles land in one bin, a spike of one bin's width that the
+    real heap's spreading smooths out; Schooner's consistent variant: 92.7 m in a 0.37 m bin,
+    30.3 m over 0.1 R_final: a heap that ends at 150 m). A true crater: no
     model has the fallback that makes the observed (apparent) crater shallower (docs/theory.md,
     "Crater depth and volume"). Zeros without a crater; lip None without a heap."""
     from radial.ballistics import cone_depth
@@ -115,8 +122,8 @@ def crater_shape(res, H):
     D = float(cone_depth(res, H))
     lip = None
     if res.heap_x is not None and len(res.heap_x) > 1:
-        near = (res.heap_x >= Rf) & (res.heap_x <= 2 * Rf)
-        lip = float(res.heap_h[near].max()) if near.any() else None
+        w = LIP_WINDOW * Rf
+        lip = max(heap_at(res, x, w) for x in np.linspace(Rf, 2 * Rf, 101))
     return {"crater_depth": D, "crater_volume": float(np.pi * Rf ** 2 * D / 3.0), "lip_height": lip}
 
 

@@ -3,7 +3,7 @@
     compare run schooner && compare run sand-404 && compare run sand-230
     python scripts/validation_table.py runs/schooner runs/sand-404 runs/sand-230
 
-prints the radii table, then the depth table (depth, lip and volume of each model).
+prints the radii table, then the depth table (the depth and volume of each model).
 """
 import json
 import sys
@@ -40,13 +40,13 @@ def main(folders):
 
 
 def depth(folders):
-    """The depth table: each model's apparent crater depth (compare.match.crater_shape: the
-    final ground's lowest point below the original surface), lip height and volume, against the
-    observed depth and Glasstone's Fig. 6.72b."""
+    """The depth table: each model's crater depth (compare.match.crater_shape: the final
+    ground's lowest point below the original surface) and volume, against the observed
+    (apparent) depth and Glasstone's Fig. 6.72b."""
     models = ("radial", "radial_consistent", "fem2d")
     print("| scene | observed D [m] | Glasstone D [m] | radial (paper) D [m] | radial (consistent) D [m] | "
-          "fem2d D [m] | lip height paper / consistent / fem2d [m] | volume paper / consistent / fem2d [m^3] |")
-    print("|---|---|---|---|---|---|---|---|")
+          "fem2d D [m] | volume paper / consistent / fem2d [m^3] |")
+    print("|---|---|---|---|---|---|---|")
     for f in folders:
         m = json.loads((Path(f) / "metrics.json").read_text())
         obs = m.get("observed", {}).get("crater_depth")
@@ -58,10 +58,9 @@ def depth(folders):
                 return "-"
             x = b["crater_depth"]
             return f"{g(x)}" + (f" ({pct(x / obs - 1)})" if obs else "")
-        lips = " / ".join(g(m[n].get("lip_height"), 3) if n in m else "-" for n in models)
         vols = " / ".join(g(m[n].get("crater_volume"), 3) if n in m else "-" for n in models)
         print(f"| {m['scene']} | {g(obs)} | {g(gl)}" + (f" ({pct(gl / obs - 1)})" if gl and obs else "")
-              + f" | {d('radial')} | {d('radial_consistent')} | {d('fem2d')} | {lips} | {vols} |")
+              + f" | {d('radial')} | {d('radial_consistent')} | {d('fem2d')} | {vols} |")
 
 
 if __name__ == "__main__":

@@ -16,18 +16,27 @@ def test_python_m_compare_is_the_program(tmp_path):
 
 def test_the_figures_never_switch_the_users_backend(tmp_path):
     """A notebook's backend stays as it is: compare draws through matplotlib's object API
-    (once: matplotlib.use("Agg") switched the whole process), and never imports pyplot."""
+    (once: matplotlib.use("Agg") switched the whole process). compare's own figures never
+    import pyplot; pyvista (the 3D view) does when it renders, which leaves the backend as
+    it is, and no figure is left open in pyplot's registry."""
     code = (
         "import sys, matplotlib\n"
         "matplotlib.use('svg')\n"
         "import compare.run, compare.figures\n"
         "from compare.run import run_scene\n"
         "import radial\n"
+        "r = radial.solve(radial.load_scene('sand-404'), cells=60, history=True, profiles=True, heap=True)\n"
+        "for f in (compare.figures.plot_rise, compare.figures.plot_profiles):\n"
+        "    f({'radial': r}, 0.078)\n"
+        "print('pyplot after our figures:', 'matplotlib.pyplot' in sys.modules)\n"
         "run_scene(radial.load_scene('sand-404'), out='o', only='radial', cells=60, echo=lambda *a, **k: None)\n"
-        "print(matplotlib.get_backend(), 'matplotlib.pyplot' in sys.modules)\n")
+        "import matplotlib.pyplot as plt\n"
+        "print(matplotlib.get_backend(), plt.get_fignums())\n")
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.split()[-2:] == ["svg", "False"], r.stdout
+    assert "pyplot after our figures: False" in r.stdout, r.stdout
+    assert r.stdout.split()[-2:] == ["svg", "[]"], r.stdout
+    assert (tmp_path / "o" / "view3d.png").exists()
     pngs = sorted(p.name for p in (tmp_path / "o").glob("*.png"))
     assert len(pngs) >= 3, pngs
     assert all((tmp_path / "o" / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)

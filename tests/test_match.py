@@ -282,3 +282,18 @@ def test_compare_results_leaves_out_what_has_no_reference():
     assert out["breakdown_time_rel_diff"] == pytest.approx(-0.5, rel=1e-12)
     assert out["dome_profile_max_diff_over_H"] is None and out["dome_profile_rms_diff_over_H"] is None
     assert out["heap_rel_l2"] is None and pairs == []
+
+
+def test_the_lip_is_a_mean_over_a_window_not_a_one_bin_caustic_spike():
+    """A heap of 1 m with a spike of 100 m in one bin 0.01 R wide (the rays of a caustic of the
+    flight distance landing together): the lip is the 0.1 R_final mean around it, 1 + 99 / 10."""
+    from types import SimpleNamespace
+    import numpy as np
+    from compare.match import crater_shape
+    x = np.linspace(0.005, 3.0, 300)                       # bins 0.01 wide, R_final = 1
+    h = np.ones_like(x)
+    h[np.argmin(np.abs(x - 1.5))] = 100.0
+    res = SimpleNamespace(outcome="ejection", crater_radius=1.0, crater_radius_final=1.0, heap_x=x, heap_h=h,
+                          theta_plus=np.arctan(1.0), slope_corrected=False)
+    lip = crater_shape(res, 1.0)["lip_height"]
+    assert 1.0 + 99 * 0.01 / 0.1 * 0.8 < lip < 1.0 + 99 * 0.01 / 0.1 * 1.2, lip
