@@ -130,7 +130,8 @@ def build_parser() -> argparse.ArgumentParser:
     r = add("run", help="run a scene with both models (or --only one) and write the outputs",
             epilog=_epilog("into --out (default runs/<scene>/), written into a temporary folder and moved into "
                            "place when complete: metrics.json (every number), report.md (tables, figures, "
-                           "provenance), PNG figures, radial.pvd / radial_consistent.pvd / fem2d.pvd with their .vtu "
+                           "provenance), the figures profiles.png, histories.png, pressure.png, craters.png, heap.png, "
+                           "fem2d_breakdown.png and view3d.png (the 3D view), radial.pvd / radial_consistent.pvd / fem2d.pvd with their .vtu "
                            "frames, <model>_crater.vtu, open_in_paraview.py, scene.toml (the resolved scene). Ctrl-C "
                            "during fem2d keeps the finished frames, marked incomplete", "usage"))
     r.add_argument("scene", help="a shipped scene's name (see `compare list`) or a path to a TOML file")
@@ -152,7 +153,8 @@ def build_parser() -> argparse.ArgumentParser:
     c = add("convergence", help="speed against error: the radial model at 25 to 800 cells and fem2d at "
             "its presets, against the finest fem2d run",
             epilog=_epilog("into --out (default runs/<scene>/convergence/): convergence.json, convergence.md (the "
-                           "table), convergence.png, fem2d_<preset>.json (each fem2d run, for --reuse)", "verification"))
+                           "table), convergence.png, fem2d_<preset>.json (each fem2d run, for --reuse) and "
+                           "fem2d_<preset>_steps.csv (a row a step)", "verification"))
     c.add_argument("scene", help="a shipped scene's name or a path to a TOML file")
     c.add_argument("--cells", type=_list_of(_cells, "--cells"), default=RADIAL_CELLS, metavar="N,N,...",
                    help=f"radial resolutions, comma-separated (default {','.join(map(str, RADIAL_CELLS))})")
@@ -181,7 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
     d = add("decompose", help="the gap between the radial model and fem2d, split into parts: fem2d with "
             "one more of the radial model's assumptions switched on at each link of a chain",
             epilog=_epilog("into --out (default runs/<scene>-decompose/): decompose.json, decompose.md (the table), "
-                           "decompose.png", "usage", "; 1 a link failed or the reference has no crater (the outputs "
+                           "decompose.csv (a row a link), decompose.png", "usage", "; 1 a link failed or the reference has no crater (the outputs "
                            "are written all the same and say which parts are undefined)"))
     d.add_argument("scene", help="a shipped scene's name or a path to a TOML file")
     d.add_argument("--resolution", type=_choice(RESOLUTIONS), default=DECOMPOSE_RESOLUTION, metavar=res,
@@ -247,12 +249,46 @@ LOG = logging.getLogger("compare")        # the commands' lines (echo); -q / -v 
 
 
 def echo(*a, **k):
-    """The commands' lines, through the logger "compare": a line that starts with "warning:"
-    at level WARNING (shown with -q), the others at INFO. The command line's handler writes
-    them on stdout; a reader that went away (`| head`, a closed pager) silences it instead of
-    stopping the run: the outputs are written all the same."""
+    """The commands' lines, through the logger "compare": warnings and notes (a line that
+    starts with "warning:" or "note:", and the "  note: ..." lines of a model's summary: the
+    validity notes, a budget that failed, files kept aside) at level WARNING, so that -q keeps
+    them; the rest at INFO. The command line's handler writes them on stdout; a reader that
+    went away (`| head`, a closed pager, a full disk) silences it instead of stopping the run:
+    the outputs are written all the same."""
     msg = k.get("sep", " ").join(str(x) for x in a)
-    (LOG.warning if msg.startswith("warning:") else LOG.info)(msg)
+    lines = msg.split("\n")
+    notes = [i for i, ln in enumerate(lines) if ln.lstrip().startswith(("warning:", "note:"))]
+    if not notes:
+        LOG.info(msg)
+        return
+    if not LOG.isEnabledFor(logging.INFO):      # -q: the notes alone, said with what they are about
+        head = lines[0] if notes[0] > 0 else ""
+        LOG.warning("\n".join(([head] if head and not lines[0].lstrip().startswith(("warning:", "note:")) else [])
+                              + [lines[i] for i in notes]))
+        return
+    LOG.info(msg) if not msg.startswith("warning:") else LOG.warning(msg)
+
+
+def _print(text):
+    """What a command is for (the list, a page): on stdout whatever -q says, never stopping
+    on a reader that went away."""
+    out = sys.stdout
+    if out is None:
+        return
+    try:
+        out.write(text + "\n")
+        out.flush()
+    except (BrokenPipeError, OSError, ValueError):
+        _silence(out)
+
+
+def _silence(stream):
+    import os
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, stream.fileno())        # later writes and the flush at exit go nowhere
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 class _Stream(logging.Handler):
@@ -264,19 +300,14 @@ class _Stream(logging.Handler):
         self.stream_name = name
 
     def emit(self, record):
-        stream = getattr(sys, self.stream_name)
+        stream = getattr(sys, self.stream_name, None)
+        if stream is None:                                 # `>&-` / `2>&-`: no stream at all
+            return
         try:
             stream.write(self.format(record) + "\n")
             stream.flush()
-        except BrokenPipeError:
-            import os
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            try:
-                os.dup2(devnull, stream.fileno())        # later writes and the flush at exit go nowhere
-            except (OSError, ValueError):
-                pass
-        except ValueError:                                 # a closed stream
-            pass
+        except (OSError, ValueError):                      # a reader gone, a full disk, a closed stream
+            _silence(stream)
 
 
 _HANDLERS = {}
@@ -285,18 +316,35 @@ _HANDLERS = {}
 def configure_logging(verbosity=0):
     """The command line's logging: the commands' lines (logger "compare") on stdout, progress
     lines ("ejecta.progress") and fem2d's step lines ("fem2d", with -v) on stderr.
-    verbosity: -1 quiet (warnings and errors only, no progress), 0 normal, 1 or more verbose."""
-    from radial._progress import set_quiet
+    verbosity: -1 quiet (warnings, notes and errors only, no progress), 0 normal, 1 or more
+    verbose (plain progress lines beside the step lines, not a bar). Returns the previous
+    state, for restore_logging()."""
+    from radial import _progress
+    before = {"display": _progress._DISPLAY[0], "loggers": {}}
     level = logging.WARNING if verbosity < 0 else logging.DEBUG if verbosity > 0 else logging.INFO
     for name, stream, lvl in (("compare", "stdout", level), ("ejecta.progress", "stderr", level),
                               ("fem2d", "stderr", logging.DEBUG if verbosity > 0 else logging.WARNING)):
         lg = logging.getLogger(name)
+        before["loggers"][name] = (lg.level, list(lg.handlers), lg.propagate)
         h = _HANDLERS.setdefault(name, _Stream(stream))
         if h not in lg.handlers:
             lg.addHandler(h)
         lg.setLevel(lvl)
         lg.propagate = False                               # not twice where the caller logs too
-    set_quiet(verbosity < 0)
+    _progress.set_display("off" if verbosity < 0 else "lines" if verbosity > 0 else None)
+    return before
+
+
+def restore_logging(before):
+    """Put back what configure_logging changed (main() called from Python: the caller's
+    process keeps its own logging and progress)."""
+    from radial import _progress
+    _progress.set_display(before["display"])
+    for name, (level, handlers, propagate) in before["loggers"].items():
+        lg = logging.getLogger(name)
+        lg.setLevel(level)
+        lg.handlers[:] = handlers
+        lg.propagate = propagate
 
 
 def cmd_sweep(args) -> int:
@@ -342,16 +390,16 @@ def cmd_list(args) -> int:
         for name in names:
             s = load_scene(name)
             src = s.source.get("scene", "")
-            echo(f"{name:{width}s} {s.title}" + (f"  [{src}]" if src else ""))
+            _print(f"{name:{width}s} {s.title}" + (f"  [{src}]" if src else ""))
     for kind, names, cmd, how in (("studies", study_names, "compare sweep NAME", "sweep spec"),
                                   ("calibrations", calibration_names, "compare calibrate NAME", "calibration spec")):
         if what not in ("all", kind):
             continue
         if what == "all":
-            echo(f"\n{kind} ({cmd}; docs/{'studies' if kind == 'studies' else 'calibration'}.md):")
+            _print(f"\n{kind} ({cmd}; docs/{'studies' if kind == 'studies' else 'calibration'}.md):")
         for name in names():
             title = read_spec(spec_path(name, how)).get("title", "")
-            echo(("  " if what == "all" else "") + f"{name:36s} {title}")
+            _print(("  " if what == "all" else "") + f"{name:36s} {title}")
     return 0
 
 
@@ -361,11 +409,12 @@ DOCS = "compare.docs"        # docs/ of the repository, shipped in the wheel as 
 def _doc_pages():
     """(the folder, {page name: file}) of the installed docs, or of docs/ beside the package in
     a source checkout (an editable install does not map compare.docs)."""
-    from importlib import resources
-    try:
-        root = resources.files(DOCS)
-        next(iter(root.iterdir()))
-    except (ModuleNotFoundError, StopIteration, OSError, TypeError):
+    import importlib
+    try:                                   # a namespace package (no __init__.py): its folder
+        root = Path(next(iter(importlib.import_module(DOCS).__path__)))
+        if not root.is_dir():
+            raise OSError
+    except (ImportError, StopIteration, OSError, TypeError):
         root = Path(__file__).resolve().parent.parent / "docs"
         if not root.is_dir():
             return None, {}
@@ -378,19 +427,19 @@ def cmd_docs(args) -> int:
         raise UsageError("compare docs: the documentation is not installed with this copy of compare")
     if args.page is None:
         if args.path:
-            echo(str(root))
+            _print(str(root))
             return 0
         for name, p in pages.items():
             first = next((ln.lstrip("# ").strip() for ln in p.read_text(encoding="utf-8").splitlines() if ln.strip()), "")
-            echo(f"{name:16s} {first}")
-        echo(f"\n`compare docs PAGE` prints one; the files: {root}")
+            _print(f"{name:16s} {first}")
+        _print(f"\n`compare docs PAGE` prints one; the files: {root}")
         return 0
     name = args.page[:-3] if args.page.endswith(".md") else args.page
     if name not in pages:
         close = difflib.get_close_matches(name, list(pages), n=1)
         raise UsageError(f"compare docs {args.page!r}: no such page" + (f" (did you mean '{close[0]}'?)" if close else "")
                          + f"; the pages are {', '.join(pages)}")
-    echo(str(pages[name]) if args.path else pages[name].read_text(encoding="utf-8").rstrip("\n"))
+    _print(str(pages[name]) if args.path else pages[name].read_text(encoding="utf-8").rstrip("\n"))
     return 0
 
 
@@ -450,9 +499,10 @@ def main(argv=None) -> int:
     except ValueError:                 # not in the main thread (a caller's worker): leave it
         pass
     parser = build_parser()
+    before = None
     try:
         args = parser.parse_args(argv)
-        configure_logging(-1 if getattr(args, "quiet", False) else getattr(args, "verbose", 0) or 0)
+        before = configure_logging(-1 if getattr(args, "quiet", False) else getattr(args, "verbose", 0) or 0)
         return {"docs": cmd_docs, "list": cmd_list, "run": cmd_run, "convergence": cmd_convergence,
                 "sweep": cmd_sweep, "decompose": cmd_decompose, "calibrate": cmd_calibrate}[args.command](args)
     except (UsageError, SceneError, OutputError, radial.SolverOptionError) as e:
@@ -483,6 +533,9 @@ def main(argv=None) -> int:
             print(f"internal error: {type(e).__name__}: {e} (a bug of compare; COMPARE_DEBUG=1 shows the "
                   "traceback)", file=sys.stderr)
         return 1
+    finally:
+        if before is not None and argv is not None:     # called from Python: the caller's set-up back
+            restore_logging(before)
 
 
 if __name__ == "__main__":

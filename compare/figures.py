@@ -79,8 +79,14 @@ def _series(results):
 
 
 def _axes(ax, figsize):
+    """The Axes to draw into: the caller's, or a new figure's. Where the caller's process has
+    imported pyplot (a notebook, a script that uses it), the new figure is pyplot's, so that
+    it shows as the user's other figures do (inline in a notebook), on the backend as it is;
+    elsewhere a figure of the object API that belongs to no backend."""
     if ax is None:
-        fig, ax = pyplot().subplots(figsize=figsize)
+        import sys
+        plt = sys.modules.get("matplotlib.pyplot")
+        fig, ax = (plt or pyplot()).subplots(figsize=figsize)
     return ax
 
 

@@ -672,6 +672,14 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
                   frame_times=frame_times, progress=progress, far=far, max_steps=max_steps,
                   remesh_angle=remesh_angle, remesh_ratio=remesh_ratio, motion=motion, damping=damping,
                   kinematics=kinematics, deviator=deviator, cone=cone, overburden=overburden, initial=initial)
+    try:
+        return _drive(run)
+    finally:
+        run.progress.close("stopped")           # after an error: the bar ends its line (finish() closed it otherwise)
+
+
+def _drive(run):
+    """solve()'s loop over the steps, then the result (raises Interrupted after Ctrl-C)."""
     dt = run.first_dt()
     snap = run.snapshot()
     while run.outcome is None:

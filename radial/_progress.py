@@ -15,19 +15,34 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import sys
 import time
 
-__all__ = ["Progress", "display_mode", "set_quiet", "line", "LOG", "INTERVAL"]
+__all__ = ["Progress", "display_mode", "set_display", "set_quiet", "line", "LOG", "INTERVAL"]
 
 LOG = logging.getLogger("ejecta.progress")
 INTERVAL = 5.0                 # seconds between two plain lines
-_QUIET = [False]
+_DISPLAY = [None]              # None: automatic; "off" (-q) or "lines" (-v: beside the step lines)
+
+
+def set_display(mode) -> None:
+    """The process's progress display: None (automatic), "off" or "lines" (plain lines even on
+    a terminal: what `compare -v` uses, so that its step lines are not glued onto a bar).
+    A call's own progress= ("bar", "lines", False) still wins."""
+    if mode not in (None, "off", "lines"):
+        raise ValueError(f"set_display({mode!r}): it must be None, 'off' or 'lines'")
+    _DISPLAY[0] = mode
 
 
 def set_quiet(quiet: bool) -> None:
     """Turn every progress display of this process off (True) or back to automatic."""
-    _QUIET[0] = bool(quiet)
+    set_display("off" if quiet else None)
+
+
+def _stderr():
+    """sys.stderr, or None where there is none (`2>&-`, pythonw)."""
+    return getattr(sys, "stderr", None)
 
 
 def _in_notebook() -> bool:
@@ -48,31 +63,38 @@ def display_mode(enabled=None, stream=None) -> str:
     the mode names to force it."""
     if enabled in ("bar", "notebook", "lines", "off"):
         return enabled
-    if enabled is False or (enabled is None and _QUIET[0]):
+    if enabled is False or (enabled is None and _DISPLAY[0] == "off"):
         return "off"
+    stream = _stderr() if stream is None else stream
+    if stream is None:                           # no stderr at all: nowhere to show it
+        return "off"
+    if enabled is None and _DISPLAY[0] == "lines":
+        return "lines"
     if _in_notebook():
         return "notebook"
-    stream = sys.stderr if stream is None else stream
     try:
         tty = stream.isatty()
-    except (AttributeError, ValueError):         # a closed or unusual stream
+    except (AttributeError, ValueError, OSError):  # a closed or unusual stream
         tty = False
     return "bar" if tty else "lines"
 
 
 def line(msg: str, stream=None) -> None:
     """One progress line (a stage begun or ended) where the plain lines go: the logger when it
-    is configured, stderr otherwise; nothing when quiet."""
-    if _QUIET[0]:
+    is configured, stderr otherwise; nothing when quiet. A stream that fails (closed, a full
+    disk, a reader gone) loses the line, never the work."""
+    if _DISPLAY[0] == "off":
         return
     if stream is None and LOG.isEnabledFor(logging.INFO) and LOG.hasHandlers():
         LOG.info(msg)
         return
     try:
-        stream = sys.stderr if stream is None else stream
+        stream = _stderr() if stream is None else stream
+        if stream is None:
+            return
         stream.write(msg + "\n")
         stream.flush()
-    except (OSError, ValueError):               # a reader that went away: the work goes on
+    except (OSError, ValueError, AttributeError):
         pass
 
 
@@ -111,11 +133,7 @@ class Progress:
         self.done = self.initial
         self.last = -math.inf
         self.lines = 0
-        self.bar = None
-        if self.mode in ("bar", "notebook"):
-            self.bar = self._tqdm()
-            if self.bar is None:
-                self.mode = "lines"
+        self.bar = None                         # the tqdm bar, made at the first update
 
     def _tqdm(self):
         try:
@@ -128,11 +146,15 @@ class Progress:
         fmt = ("{desc}: {percentage:5.1f}% |{bar}| [{elapsed}<{remaining}]{postfix}" if self.percent else
                "{desc}: {n_fmt}/{total_fmt} |{bar}| [{elapsed}<{remaining}, {rate_fmt}]{postfix}")
         kw = {} if self.stream is None else {"file": self.stream}
-        if self.mode == "bar":                  # a terminal that gives no size (a bare pty): 100 x 24
-            import shutil
-            size = shutil.get_terminal_size((100, 24))
-            kw["ncols"], kw["nrows"] = size.columns or 100, size.lines or 24
-            enc = getattr(self.stream if self.stream is not None else sys.stderr, "encoding", None) or ""
+        if self.mode == "bar":                  # the size of stderr's terminal (stdout may be a file)
+            stream = self.stream if self.stream is not None else _stderr()
+            try:
+                size = os.get_terminal_size(stream.fileno())
+                cols, rows = size.columns, size.lines
+            except (AttributeError, ValueError, OSError):
+                cols, rows = 0, 0
+            kw["ncols"], kw["nrows"] = cols or 100, rows or 24   # a bare pty gives 0 x 0
+            enc = getattr(stream, "encoding", None) or ""
             kw["ascii"] = "utf" not in enc.lower()  # block characters would fail on an ASCII terminal
         whole = lambda v: int(v) if float(v).is_integer() else v          # 50/100, not 50.0/100.0
         return tqdm(total=whole(self.total), initial=whole(self.initial), desc=self.what, unit=self.unit or "it", bar_format=fmt, mininterval=0.5,
@@ -149,7 +171,7 @@ class Progress:
         el = time.perf_counter() - self.t0
         rate = (self.done - self.initial) / el if el > 0 else 0.0
         if self.percent:
-            return f"{100 * self.done / self.total:.1f}%" + (f" {self.unit}" if self.unit else "")
+            return f"{100 * self.done / self.total if self.total > 0 else 0.0:.1f}%" + (f" {self.unit}" if self.unit else "")
         return (f"{self.done:g}/{self.total:g}" + (f" {self.unit}" if self.unit else "")
                 + (f" ({rate:.3g}/s)" if rate > 0 else ""))
 
@@ -157,10 +179,20 @@ class Progress:
         self.done = min(float(done), self.total) if self.total > 0 else float(done)
         if self.mode == "off":
             return
+        if self.mode in ("bar", "notebook") and self.bar is None:
+            try:
+                self.bar = self._tqdm()
+            except (OSError, ValueError, AttributeError):   # a stream that cannot take it
+                self.bar = None
+            if self.bar is None:
+                self.mode = "lines"
         if self.bar is not None:
-            self.bar.set_postfix_str(text, refresh=False)
-            step = self.done - self.bar.n
-            self.bar.update(int(step) if float(step).is_integer() and not self.percent else step)
+            try:
+                self.bar.set_postfix_str(text, refresh=False)
+                step = self.done - self.bar.n
+                self.bar.update(int(step) if float(step).is_integer() and not self.percent else step)
+            except (OSError, ValueError):       # a terminal gone or full: the work goes on
+                self.mode, self.bar = "off", None
             return
         now = time.perf_counter()
         if not force and now - self.last < self.interval:
@@ -177,12 +209,17 @@ class Progress:
 
     def close(self, text: str = "") -> None:
         """The end: the bar closes (with text as its last postfix), a plain line says it."""
-        if self.mode == "off":
+        mode, self.mode = self.mode, "off"      # once: a second close (an error after the end) says nothing
+        if mode == "off":
             return
         if self.bar is not None:
-            if text:
-                self.bar.set_postfix_str(text, refresh=False)
-            self.bar.close()
-            self.bar = None
+            bar, self.bar = self.bar, None
+            try:
+                if text:
+                    bar.set_postfix_str(text, refresh=False)
+                bar.close()
+            except (OSError, ValueError):
+                pass
             return
-        self._line(f"{self.what}: {text or 'done'} in {_clock(time.perf_counter() - self.t0)}")
+        if mode == "lines":
+            self._line(f"{self.what}: {text or 'done'} in {_clock(time.perf_counter() - self.t0)}")

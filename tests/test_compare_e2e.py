@@ -164,3 +164,24 @@ def test_the_paraview_script_opens_this_runs_three_series(run, tmp_path):
     import matplotlib.image as mpimg
     img = mpimg.imread(work / "paraview_view.png")[..., :3]
     assert img.shape[1] == 3 * img.shape[0] and np.ptp(img) > 0.3
+
+
+def test_the_outputs_that_run_help_lists_are_written(run):
+    """Every file name `compare run --help` gives under "outputs:" is in a finished run's folder
+    (<model> standing for each model that ran)."""
+    import re
+    import subprocess
+    import sys
+    out, m, _ = run
+    text = subprocess.run([sys.executable, "-m", "compare", "run", "--help"], capture_output=True, text=True).stdout
+    listed = " ".join(text.split("outputs:", 1)[1].split("exit status:", 1)[0].split())
+    names = set(re.findall(r"[\w<>/.-]+\.(?:json|md|png|pvd|vtu|py|toml)\b", listed))
+    assert {"metrics.json", "report.md", "open_in_paraview.py", "scene.toml"} <= names, names
+    have = {p.name for p in out.iterdir()}
+    for n in names:
+        if n in (".vtu",) or n.startswith("."):
+            continue
+        if "<model>" in n:
+            assert all(n.replace("<model>", model) in have for model in ("radial", "radial_consistent", "fem2d")), n
+        else:
+            assert n in have, (n, sorted(have))

@@ -6,8 +6,6 @@ import os
 import subprocess
 import sys
 import time
-from pathlib import Path
-
 import pytest
 
 import radial
@@ -39,13 +37,21 @@ def test_a_piped_run_prints_progress_lines_while_the_reference_runs(tmp_path):
     assert json.loads((out / "metrics.json").read_text())["fem2d"]["outcome"] == "ejection"
 
 
-def _in_pty(code):
-    """Run python code with its stdin, stdout and stderr on a new pseudo-terminal; returns what
-    the terminal showed."""
+def _in_pty(code=None, argv=None, stdout=None, cols=80):
+    """Run python code (or argv) with its streams on a new pseudo-terminal of `cols` columns
+    (stdout into the file `stdout` if given, as `> run.log` does); returns what the terminal
+    showed."""
+    import fcntl
     import pty
+    import struct
+    import termios
     pid, fd = pty.fork()
     if pid == 0:                                       # the child: a real terminal on every stream
-        os.execv(sys.executable, [sys.executable, "-c", code])
+        fcntl.ioctl(0, termios.TIOCSWINSZ, struct.pack("HHHH", 24, cols, 0, 0))
+        if stdout is not None:
+            out = os.open(stdout, os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
+            os.dup2(out, 1)
+        os.execv(sys.executable, [sys.executable] + (["-c", code] if code is not None else argv))
     chunks = []
     while True:
         try:
@@ -70,6 +76,72 @@ def test_on_a_terminal_a_live_bar_redrawn_in_place():
     assert len(frames) >= 3, shown                     # redrawn with carriage returns, not new lines
     assert any("80.0%" in f and "step 4" in f for f in frames), frames
     assert "|" in frames[-1] and "breakdown" in frames[-1]
+
+
+def test_compare_run_on_an_80_column_terminal_draws_a_bar_that_fits_it(tmp_path):
+    """`compare run sand-404 --resolution coarse > run.log` on an 80-column terminal: fem2d's bar
+    is redrawn in place within 80 columns (the width of stderr's terminal, not stdout's file)
+    and ends on its own line; with -v the step lines come as plain lines, never glued onto a
+    bar."""
+    log = tmp_path / "run.log"
+    shown = _in_pty(argv=["-m", "compare", "run", "sand-404", "--resolution", "coarse", "--out",
+                          str(tmp_path / "r")], stdout=str(log), cols=80)
+    frames = [f for f in shown.replace("\n", "\r").split("\r") if f.startswith("fem2d:")]
+    assert len(frames) >= 3, shown[-2000:]
+    assert max(len(f) for f in frames) <= 80, max(frames, key=len)
+    assert "%" in frames[-1] and "|" in frames[-1]
+    assert "wrote " in log.read_text() and (tmp_path / "r" / "metrics.json").exists()
+    verbose = _in_pty(argv=["-m", "compare", "-v", "run", "sand-404", "--resolution", "coarse", "--out",
+                            str(tmp_path / "v")], stdout=str(tmp_path / "v.log"), cols=80)
+    rows = verbose.replace("\r\n", "\n").split("\n")
+    steps = [r for r in rows if "fem2d step " in r]
+    assert len(steps) > 50 and all(r.startswith("fem2d step ") for r in steps), [r for r in steps
+                                                                                 if not r.startswith("fem2d step")][:3]
+    assert not any("% |" in r for r in verbose.replace("\r", "\n").split("\n"))   # no bar frame at all
+
+
+def test_closed_or_full_streams_lose_lines_never_the_run(tmp_path):
+    """`2>&-`, `>&-`, `> /dev/full`: the run finishes with its outputs, exit 0."""
+    for k, redirect in enumerate(("2>&-", ">&-", ">/dev/full", "2>/dev/full")):
+        out = tmp_path / f"o{k}"
+        cmd = f"{sys.executable} -m compare run sand-404 --only radial --out {out} {redirect}"
+        p = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+        assert p.returncode == 0, (redirect, p.stdout, p.stderr)
+        assert (out / "metrics.json").exists(), redirect
+    code = ("import sys, fem2d\nsys.stderr.close()\n"
+            "r = fem2d.solve('sand-404', resolution='coarse', max_steps=3, progress='lines')\nprint(r.steps)")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and p.stdout.strip() == "3", p.stdout
+
+
+def test_quiet_keeps_the_notes_and_the_lists(tmp_path):
+    """-q hides the summaries, never a model's notes (here: a medium without friction, where
+    the slope correction is not applied), and `compare -q list` still lists."""
+    import radial.scene
+    text = open(radial.scene.shipped_scene_path("sand-404"), encoding="utf-8").read()
+    assert "friction = 0.78 " in text
+    scene = tmp_path / "frictionless.toml"
+    scene.write_text(text.replace("friction = 0.78 ", "friction = 0.0 ", 1))
+    p = subprocess.run(COMPARE + ["-q", "run", str(scene), "--only", "radial", "--out", str(tmp_path / "d")],
+                       capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    normal = subprocess.run(COMPARE + ["run", str(scene), "--only", "radial", "--out", str(tmp_path / "n")],
+                            capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    notes = [ln.strip() for ln in normal.stdout.splitlines() if ln.strip().startswith("note:")]
+    assert notes, normal.stdout                        # the scene has notes to keep
+    assert p.returncode == 0 and all(n in p.stdout for n in notes), (p.stdout, notes)
+    assert "R+ (intermediate" not in p.stdout
+    listed = subprocess.run(COMPARE + ["-q", "list"], capture_output=True, text=True, timeout=120)
+    assert listed.returncode == 0 and any(ln.startswith("schooner ") for ln in listed.stdout.splitlines())
+
+
+def test_main_called_from_python_gives_the_callers_logging_back():
+    import logging
+    from compare.cli import main
+    from radial import _progress
+    lg = logging.getLogger("compare")
+    before = (lg.level, list(lg.handlers), lg.propagate, _progress._DISPLAY[0])
+    assert main(["-q", "list", "scenes"]) == 0
+    assert (lg.level, list(lg.handlers), lg.propagate, _progress._DISPLAY[0]) == before
 
 
 def test_quiet_prints_nothing_but_the_outputs_are_written(tmp_path):
@@ -124,10 +196,11 @@ def test_a_library_call_with_logging_configured_logs_the_lines(caplog):
     import logging
     with caplog.at_level(logging.INFO, logger="ejecta.progress"):
         p = Progress("fem2d", total=1.0, percent=True, interval=0.0)
-        if p.mode == "lines":
+        mode = p.mode
+        if mode == "lines":
             p.update(0.5, "step 3")
             p.close("breakdown")
-    if p.mode != "lines":
+    if mode != "lines":
         pytest.skip("stderr is a terminal here: the bar is shown instead")
     msgs = [r.getMessage() for r in caplog.records if r.name == "ejecta.progress"]
     assert msgs[0].startswith("fem2d: 50.0%") and "step 3" in msgs[0] and msgs[-1].startswith("fem2d: breakdown")
@@ -138,4 +211,3 @@ def test_importing_compare_does_not_touch_the_progress_or_logging_setup():
             "print(logging.getLogger('compare').handlers, logging.getLogger().handlers)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120).stdout
     assert out.strip() == "[] []"
-    assert Path(radial.__file__).exists()

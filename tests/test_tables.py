@@ -118,8 +118,9 @@ def test_history_frame_equals_the_history():
     assert df.attrs["name"] == "radial"
     assert set(df.attrs["units"]) == set(h)                  # every radial history has its unit
     assert df.attrs["units"]["cavity_pressure"] == "Pa" and df.attrs["units"]["time"] == "s"
+    before = np.array(r.history["apex_rise"], copy=True)
     df["apex_rise"] *= 2                                     # a copy: the result is untouched
-    assert np.array_equal(r.history["apex_rise"], h["apex_rise"])
+    assert np.array_equal(r.history["apex_rise"], before) and not np.array_equal(df["apex_rise"], before)
     p = profiles_frame(r.profiles)
     assert list(p.columns) == ["label", "time", "x", "z"]
     assert len(p) == sum(len(q.x) for q in r.profiles)
