@@ -277,8 +277,10 @@ def render_3d(results: dict, H: float, path, title: str = "", sectors: int = 72,
                     _camera(plotter, xmax, 0.25 * (float(np.min(zs)) + float(np.max(zs))) * scale)
             plotter.subplot(0, 0)
             head = title or "3D view"
-            plotter.add_text(f"{head}: surfaces of revolution about the charge's axis, out to "
-                             f"{xmax / H:.2g} H{exag}", position="upper_left", font_size=11, color="black")
+            import textwrap                      # left of the colour bar (62% of the width), three lines at most
+            text = textwrap.wrap(f"{head}: surfaces of revolution about the charge's axis, out to "
+                                 f"{xmax / H:.2g} H{exag}", width=int(0.6 * width / 9))
+            plotter.add_text("\n".join(text[:3]), position="upper_left", font_size=10, color="black")
             plotter.add_scalar_bar(title="height z / H", mapper=mapper, n_labels=5, fmt="%.2f", color="black",
                                    vertical=False, position_x=0.62, position_y=0.12, width=0.34, height=0.7,
                                    title_font_size=13, label_font_size=11)
