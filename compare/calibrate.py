@@ -47,7 +47,8 @@ import radial
 from radial.scene import SceneError, load_scene
 
 from .names import MODELS, RESOLUTIONS
-from .sweep import _KEYS, SpecError, _cpus, _dask_client, _run_dask, _run_pool, read_spec, spec_path, warm_kernels
+from .sweep import (_KEYS, SpecError, _cpus, _dask_client, _in_main_process, _run_dask, _run_pool, read_spec,
+                    spec_path, warm_kernels)
 
 __all__ = ["CalibrationSpec", "load_calibration_spec", "run_calibration", "least_squares_fit", "FitResult",
            "TARGETS", "calibration_names", "calibration_spec_path"]
@@ -302,7 +303,7 @@ def evaluate_chunk(model, cells, resolution, target, items):
         if model == "fem2d":
             import fem2d
             try:
-                r = fem2d.solve(s, resolution=resolution, progress=False)
+                r = fem2d.solve(s, resolution=resolution, progress=_in_main_process())
             except fem2d.Interrupted:
                 raise KeyboardInterrupt from None
         else:

@@ -182,6 +182,7 @@ def table(scene, entries, ref):
 
 def figure(scene, entries, path):
     from .figures import FEM, RAD, pyplot, save
+    from .figures import legend as figs_legend
     plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, key, label in ((axes[0], "R_err", "crater radius R+: relative error"),
@@ -200,7 +201,7 @@ def figure(scene, entries, path):
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
+        figs_legend(ax, fontsize=7)
     fig.suptitle(f"{scene.name}: speed against error", fontsize=10)
     return save(fig, path)
 

@@ -341,6 +341,7 @@ def figure(d, path):
     coloured by the sign of the part; the rows beside the chain as plain bars) and the dome
     profiles at the breakdown rise of every link."""
     from .figures import COLOURS, pyplot, save
+    from .figures import legend as figs_legend
     plt = pyplot()
     es = d["links"]
     H = d["H"]
@@ -407,7 +408,7 @@ def figure(d, path):
     bx.set_title(f"dome at the breakdown rise ({lab})", fontsize=10)
     bx.grid(alpha=0.3)
     if bx.get_legend_handles_labels()[0]:
-        bx.legend(fontsize=7)
+        figs_legend(bx, fontsize=7)
     fig.suptitle(f"{d['scene']}: the radial model's gap to fem2d, one assumption at a time", fontsize=10)
     return save(fig, path)
 

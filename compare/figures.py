@@ -66,6 +66,13 @@ def _umask():
     return m
 
 
+def legend(ax, **kw):
+    """ax.legend(**kw) where something is labelled (a camouflet's figure may have no curve:
+    matplotlib would warn "No artists with labels found")."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kw)
+
+
 def _series(results):
     """[(result, colour, label)] of a mapping {label: result} (the model names radial,
     radial_consistent and fem2d get the models' colours and labels) or of such triples."""
@@ -120,7 +127,7 @@ def _draw_profiles(ax, series, H, labels=None):
     ax.set_xlim(0, max(1.2 * xmax / H, 1.0))
     ax.set_xlabel("distance from the axis x / H")
     ax.set_ylabel("surface height z / H")
-    ax.legend(fontsize=7, ncol=2)
+    legend(ax, fontsize=7, ncol=2)
     ax.grid(alpha=0.3)
     return ax
 
@@ -158,7 +165,7 @@ def _finish(ax, ylabel):
     ax.set_xlabel("time [s]")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    legend(ax, fontsize=8)
     return ax
 
 
@@ -182,7 +189,7 @@ def _log_axes(ax, xlabel, ylabel, plain=False):
         ax.yaxis.set_minor_formatter(f)
         ax.tick_params(axis="y", which="minor", labelsize=7)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    legend(ax, fontsize=8)
     return ax
 
 

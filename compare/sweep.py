@@ -315,7 +315,7 @@ def run_chunk(base_dict, path, models, cells, resolution, keys, items):
         if "fem2d" in models:
             import fem2d
             try:
-                f = fem2d.solve(s, resolution=resolution, progress=False)
+                f = fem2d.solve(s, resolution=resolution, progress=_in_main_process())
             except fem2d.Interrupted:
                 raise KeyboardInterrupt from None
             row.update(_outputs("fem2d", f, FEM_OUTPUTS))
@@ -558,6 +558,13 @@ def _write(spec, folder, cols, rows, walls):
                                     "vary": spec.vary, "code_version": _version(), "provenance": _provenance(),
                                     "options": _options(spec),
                                     "wall_times": {str(k): v for k, v in sorted(walls.items())}})
+
+
+def _in_main_process():
+    """fem2d's progress for a variant run in this process (workers = 1: the automatic display),
+    none in a pool's or a cluster's worker (many at once, and their stderr is not the user's)."""
+    import multiprocessing
+    return None if multiprocessing.current_process().name == "MainProcess" else False
 
 
 def warm_kernels(models, scene):

@@ -284,7 +284,7 @@ def _progress(enabled):
 
 
 def _progress_text(steps, t, rise, H, remeshes):
-    return f"step {steps}, t = {t:.4g} s, apex rise {rise / H:.3g} H, {remeshes} remeshes"
+    return f"step {steps}, t = {t:.4g} s, apex rise {rise / H:.3g} H, {remeshes} remesh{'' if remeshes == 1 else 'es'}"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -581,7 +581,8 @@ class DomeRun:
     # -- the result ---------------------------------------------------------------------------------
     def finish(self):
         """The FemResult of the run as it ended: at breakdown the crater by the ballistic stage."""
-        self.progress.close(f"{self.outcome or 'ended'}: {self.steps} steps, {self.remeshes} remeshes")
+        self.progress.close(f"{self.outcome or 'ended'}: {self.steps} steps, {self.remeshes} "
+                            f"remesh{'' if self.remeshes == 1 else 'es'}")
         values = self.scene.values
         state = self.sim.state
         hist = {key: np.array(val) for key, val in self.hist.items()}

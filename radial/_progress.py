@@ -54,7 +54,13 @@ def _in_notebook() -> bool:
         shell = ip.get_ipython() if ip is not None else None
     except Exception:
         return False
-    return shell is not None and type(shell).__name__ == "ZMQInteractiveShell"
+    if shell is None:
+        return False
+    try:                                         # Colab's shell and others derive from it
+        from ipykernel.zmqshell import ZMQInteractiveShell
+    except ImportError:
+        return False
+    return isinstance(shell, ZMQInteractiveShell)
 
 
 def display_mode(enabled=None, stream=None) -> str:
@@ -182,7 +188,7 @@ class Progress:
         if self.mode in ("bar", "notebook") and self.bar is None:
             try:
                 self.bar = self._tqdm()
-            except (OSError, ValueError, AttributeError):   # a stream that cannot take it
+            except Exception:                   # a stream that cannot take it, a broken ipywidgets
                 self.bar = None
             if self.bar is None:
                 self.mode = "lines"
