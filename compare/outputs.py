@@ -37,7 +37,7 @@ __all__ = ["atomic_write_text", "atomic_write_bytes", "write_json", "to_jsonable
 MARKER = ".compare-output.json"
 # what each command writes, to recognise folders written before the marker existed
 LEGACY = {
-    "run": ("metrics.json", "report.md", "scene.toml", "*.png", "*.pvd", "*.vtu"),
+    "run": ("metrics.json", "report.md", "scene.toml", "*.png", "*.pvd", "*.vtu", "open_in_paraview.py"),
     "convergence": ("convergence.md", "convergence.json", "convergence.png", "fem2d_*.json", "fem2d_*_steps.csv"),
     "sweep": ("results.csv", "sweep.json"),
     "decompose": ("decompose.md", "decompose.json", "decompose.csv", "decompose.png"),
