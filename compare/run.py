@@ -197,7 +197,9 @@ def compute(scene, only, cells, resolution, echo=print, timing=1) -> Run:
     tb = probe.breakdown_time
     profile_times = [round(f * tb, 12) for f in (0.25, 0.5, 0.75)]
     run = Run(results={}, notes=[], cells=cells, resolution=resolution)
-    for model in radials:
+    for k, model in enumerate(radials):
+        if k > 0:                  # its kernel's first call (compiling or loading it) is not timed: the probe was
+            radial.solve(radial_scene(scene, model), cells=cells)      # the first variant's
         run.results[model] = _radial_run(radial_scene(scene, model), model, cells, tb, profile_times, timing, echo)
     if only in (None, "fem2d"):
         import fem2d
