@@ -455,8 +455,20 @@ def cmd_run(args) -> int:
 _SIGNAL = [None]          # the signal that stopped the command (exit status 128 + its number)
 
 
+def _unraisable(info):
+    """Python's report of an exception it cannot raise (one in a ctypes or weakref callback),
+    but for our KeyboardInterrupt: a Ctrl-C / SIGTERM that landed in llvmlite's object-cache
+    callback would print an "Exception ignored ... Traceback"; the signal is recorded
+    (radial._signals) and acted on at the solver's next safe point instead."""
+    if info.exc_type is not None and issubclass(info.exc_type, KeyboardInterrupt):
+        return
+    sys.__unraisablehook__(info)
+
+
 def _terminate(signum, frame):
+    from radial import _signals
     _SIGNAL[0] = signum
+    _signals.record(signum)            # kept where compiled code loses the exception (radial._signals)
     raise KeyboardInterrupt            # SIGTERM cleans up as Ctrl-C does (no half-written output)
 
 
@@ -493,9 +505,16 @@ def main(argv=None) -> int:
     error (a bug: one line, the traceback with COMPARE_DEBUG=1)."""
     import os
     import signal
+    from radial import _signals
     _SIGNAL[0] = None
+    _signals.clear()
+    old_int = None
+    old_hook = sys.unraisablehook
+    sys.unraisablehook = _unraisable
     try:
         signal.signal(signal.SIGTERM, _terminate)
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:   # Ctrl-C: recorded too
+            old_int = signal.signal(signal.SIGINT, _terminate)
     except ValueError:                 # not in the main thread (a caller's worker): leave it
         pass
     parser = build_parser()
@@ -503,8 +522,11 @@ def main(argv=None) -> int:
     try:
         args = parser.parse_args(argv)
         before = configure_logging(-1 if getattr(args, "quiet", False) else getattr(args, "verbose", 0) or 0)
-        return {"docs": cmd_docs, "list": cmd_list, "run": cmd_run, "convergence": cmd_convergence,
+        code = {"docs": cmd_docs, "list": cmd_list, "run": cmd_run, "convergence": cmd_convergence,
                 "sweep": cmd_sweep, "decompose": cmd_decompose, "calibrate": cmd_calibrate}[args.command](args)
+        if _signals.pending() is not None:     # a stop that compiled code swallowed: the work finished anyway
+            raise KeyboardInterrupt
+        return code
     except (UsageError, SceneError, OutputError, radial.SolverOptionError) as e:
         with _Stopping(restore=argv is not None):
             print(f"error: {e}", file=sys.stderr)
@@ -527,6 +549,11 @@ def main(argv=None) -> int:
             print(f"error: {getattr(e, 'filename', None) or 'compare'}: {e.strerror or e}", file=sys.stderr)
         return 2
     except Exception as e:             # a bug of compare: say so in one line
+        if _signals.is_interrupt(e):   # Ctrl-C / SIGTERM inside numba's dispatch (radial._signals)
+            with _Stopping(restore=argv is not None):
+                sig = _SIGNAL[0] or signal.SIGINT
+                print("interrupted" if sig == signal.SIGINT else "terminated", file=sys.stderr)
+            return 128 + int(sig)
         if os.environ.get("COMPARE_DEBUG"):
             raise
         with _Stopping(restore=argv is not None):
@@ -536,6 +563,14 @@ def main(argv=None) -> int:
     finally:
         if before is not None and argv is not None:     # called from Python: the caller's set-up back
             restore_logging(before)
+        _signals.clear()
+        if argv is not None:
+            sys.unraisablehook = old_hook
+        if old_int is not None and argv is not None:
+            try:
+                signal.signal(signal.SIGINT, old_int)
+            except ValueError:
+                pass
 
 
 if __name__ == "__main__":

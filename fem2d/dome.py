@@ -44,6 +44,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from radial import _signals
 from radial import equations as eq
 from radial.ballistics import ballistic_stage
 from radial.scene import load_scene
@@ -685,6 +686,7 @@ def _drive(run):
     snap = run.snapshot()
     while run.outcome is None:
         try:
+            _signals.check()                    # a Ctrl-C / SIGTERM that compiled code swallowed
             snap = run.snapshot()               # the last finished step: what an interrupt keeps
             if run.finished():                  # max_steps or max_time
                 break
@@ -700,6 +702,10 @@ def _drive(run):
             dt = run.next_dt(step)
             run.remesh_if_needed()
         except KeyboardInterrupt:
+            run.restore(snap)
+        except SystemError as e:                # numba's dispatch hit by the interrupt (radial._signals)
+            if not _signals.is_interrupt(e):
+                raise
             run.restore(snap)
     result = run.finish()
     if run.outcome == "interrupted":

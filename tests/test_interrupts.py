@@ -328,3 +328,85 @@ def test_ctrl_c_while_the_program_starts(tmp_path):
         assert "Traceback" not in err, (delay, err)
         assert p.returncode == 130 or (p.returncode == 0 and (tmp_path / f"o{k}" / "metrics.json").exists()), \
             (delay, p.returncode, err)
+
+
+def test_a_stop_that_compiled_code_swallowed_still_stops_fem2d_at_its_next_step():
+    """The signal handler records the signal (radial._signals) as well as raising: where numba's
+    dispatch loses the KeyboardInterrupt (CI: a SIGTERM during the first fem2d calls, with a
+    cold cache, ran to the end and exited 0), fem2d stops at the start of its next step."""
+    import fem2d
+    from radial import _signals
+    _signals.record(15)
+    try:
+        with pytest.raises(fem2d.Interrupted) as e:
+            fem2d.solve("sand-404", resolution="coarse", progress=False)
+    finally:
+        _signals.clear()
+    assert e.value.result.outcome == "interrupted" and e.value.result.steps == 0
+
+
+def test_numbas_system_error_from_an_interrupt_is_an_interrupt(monkeypatch):
+    """A KeyboardInterrupt raised inside numba's dispatch comes out as "SystemError: ...
+    returned a result with an exception set" (CI, exit 1 "internal error"): fem2d keeps the
+    last finished step as for Ctrl-C, and the command line says "terminated", status 143."""
+    import fem2d
+    import fem2d.dome as dome
+    from radial import _signals
+    real = dome.DomeRun.try_step
+    calls = []
+
+    def step(self, dt):
+        calls.append(1)
+        if len(calls) == 5:
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as k:
+                raise SystemError("CPUDispatcher(<function _ruiz>) returned a result with an exception set") from k
+        return real(self, dt)
+    monkeypatch.setattr(dome.DomeRun, "try_step", step)
+    with pytest.raises(fem2d.Interrupted) as e:
+        fem2d.solve("sand-404", resolution="coarse", progress=False)
+    assert e.value.result.steps == 4
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as k:
+            raise SystemError("returned a result with an exception set") from k
+    except SystemError as wrapped:
+        assert _signals.is_interrupt(wrapped)
+    assert not _signals.is_interrupt(SystemError("a real bug"))
+
+
+def test_the_command_line_reports_numbas_interrupt_error_as_an_interrupt(monkeypatch, capsys):
+    import compare.run
+    from compare.cli import main
+
+    def run_scene(*a, **k):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as e:
+            raise SystemError("CPUDispatcher(<function f>) returned a result with an exception set") from e
+    monkeypatch.setattr(compare.run, "run_scene", run_scene)
+    assert main(["run", "sand-404", "--only", "radial"]) == 130
+    err = capsys.readouterr().err
+    assert err.strip() == "interrupted" and "internal error" not in err
+
+
+def test_an_interrupt_in_a_callback_prints_no_traceback_other_errors_still_do():
+    """Ctrl-C / SIGTERM landing in llvmlite's ctypes callback: Python would print "Exception
+    ignored ... Traceback" (seen with a cold numba cache); compare's hook keeps quiet about
+    KeyboardInterrupt only (the signal is recorded and acted on at the next safe point)."""
+    code = ("import sys, weakref\n"
+            "from compare import cli\n"
+            "sys.unraisablehook = cli._unraisable\n"
+            "class A: pass\n"
+            "def boom(_): raise KeyboardInterrupt\n"
+            "def bug(_): raise ValueError('a real bug')\n"
+            "a, b = A(), A()\n"
+            "ra, rb = weakref.ref(a, boom), weakref.ref(b, bug)\n"
+            "del a\n"
+            "print('after the interrupt', flush=True)\n"
+            "del b\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and p.stdout.strip() == "after the interrupt"
+    assert "KeyboardInterrupt" not in p.stderr and "ValueError: a real bug" in p.stderr, p.stderr
