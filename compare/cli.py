@@ -257,16 +257,13 @@ def echo(*a, **k):
     the outputs are written all the same."""
     msg = k.get("sep", " ").join(str(x) for x in a)
     lines = msg.split("\n")
-    notes = [i for i, ln in enumerate(lines) if ln.lstrip().startswith(("warning:", "note:"))]
+    notes = [ln for ln in lines if ln.lstrip().startswith(("warning:", "note:"))]
     if not notes:
         LOG.info(msg)
-        return
-    if not LOG.isEnabledFor(logging.INFO):      # -q: the notes alone, said with what they are about
-        head = lines[0] if notes[0] > 0 else ""
-        LOG.warning("\n".join(([head] if head and not lines[0].lstrip().startswith(("warning:", "note:")) else [])
-                              + [lines[i] for i in notes]))
-        return
-    LOG.info(msg) if not msg.startswith("warning:") else LOG.warning(msg)
+    elif LOG.isEnabledFor(logging.INFO):
+        (LOG.warning if msg.startswith("warning:") else LOG.info)(msg)
+    else:                                       # -q: the notes alone, after the line they are about
+        LOG.warning("\n".join(([lines[0]] if lines[0] not in notes else []) + notes))
 
 
 def _print(text):
@@ -278,7 +275,7 @@ def _print(text):
     try:
         out.write(text + "\n")
         out.flush()
-    except (BrokenPipeError, OSError, ValueError):
+    except (OSError, ValueError):                 # a reader gone (BrokenPipeError), a full disk
         _silence(out)
 
 

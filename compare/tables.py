@@ -55,7 +55,7 @@ def _read_json(path):
 
 # -- sweeps -----------------------------------------------------------------------------------
 
-_SUMMARY_PATHS = ("table", "results", "results_csv", "out", "folder", "path")
+_SUMMARY_PATHS = ("table", "out")          # run_sweep's summary names its table; "out": a dict of the caller's
 
 
 def sweep_frame(where):

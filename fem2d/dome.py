@@ -284,8 +284,12 @@ def _progress(enabled):
     return Progress("fem2d", total=1.0, unit="of the rise to breakdown", enabled=enabled, percent=True)
 
 
+def _remeshes(n):
+    return f"{n} remesh{'' if n == 1 else 'es'}"
+
+
 def _progress_text(steps, t, rise, H, remeshes):
-    return f"step {steps}, t = {t:.4g} s, apex rise {rise / H:.3g} H, {remeshes} remesh{'' if remeshes == 1 else 'es'}"
+    return f"step {steps}, t = {t:.4g} s, apex rise {rise / H:.3g} H, {_remeshes(remeshes)}"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -582,8 +586,7 @@ class DomeRun:
     # -- the result ---------------------------------------------------------------------------------
     def finish(self):
         """The FemResult of the run as it ended: at breakdown the crater by the ballistic stage."""
-        self.progress.close(f"{self.outcome or 'ended'}: {self.steps} steps, {self.remeshes} "
-                            f"remesh{'' if self.remeshes == 1 else 'es'}")
+        self.progress.close(f"{self.outcome or 'ended'}: {self.steps} steps, {_remeshes(self.remeshes)}")
         values = self.scene.values
         state = self.sim.state
         hist = {key: np.array(val) for key, val in self.hist.items()}

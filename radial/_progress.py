@@ -138,17 +138,13 @@ class Progress:
         self.t0 = time.perf_counter()
         self.done = self.initial
         self.last = -math.inf
-        self.lines = 0
         self.bar = None                         # the tqdm bar, made at the first update
 
     def _tqdm(self):
-        try:
-            if self.mode == "notebook" and _have_widgets():
-                from tqdm.notebook import tqdm
-            else:                               # a notebook without ipywidgets: the text bar, no warning
-                from tqdm import tqdm
-        except ImportError:                     # tqdm is a dependency; a broken install still gets lines
-            return None
+        if self.mode == "notebook" and _have_widgets():   # (update() falls back to lines if this fails)
+            from tqdm.notebook import tqdm
+        else:                                   # a notebook without ipywidgets: the text bar, no warning
+            from tqdm import tqdm
         fmt = ("{desc}: {percentage:5.1f}% |{bar}| [{elapsed}<{remaining}]{postfix}" if self.percent else
                "{desc}: {n_fmt}/{total_fmt} |{bar}| [{elapsed}<{remaining}, {rate_fmt}]{postfix}")
         kw = {} if self.stream is None else {"file": self.stream}
@@ -163,8 +159,8 @@ class Progress:
             enc = getattr(stream, "encoding", None) or ""
             kw["ascii"] = "utf" not in enc.lower()  # block characters would fail on an ASCII terminal
         whole = lambda v: int(v) if float(v).is_integer() else v          # 50/100, not 50.0/100.0
-        return tqdm(total=whole(self.total), initial=whole(self.initial), desc=self.what, unit=self.unit or "it", bar_format=fmt, mininterval=0.5,
-                    leave=True, **kw)
+        return tqdm(total=whole(self.total), initial=whole(self.initial), desc=self.what, unit=self.unit or "it",
+                    bar_format=fmt, mininterval=0.5, leave=True, **kw)
 
     def left(self) -> float:
         """Seconds left at the mean rate since the start (inf before any progress)."""
@@ -174,12 +170,12 @@ class Progress:
         return el * max(self.total - self.done, 0.0) / (self.done - self.initial)
 
     def _amount(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        if self.percent:
+            return f"{100 * self.done / self.total if self.total > 0 else 0.0:.1f}%" + unit
         el = time.perf_counter() - self.t0
         rate = (self.done - self.initial) / el if el > 0 else 0.0
-        if self.percent:
-            return f"{100 * self.done / self.total if self.total > 0 else 0.0:.1f}%" + (f" {self.unit}" if self.unit else "")
-        return (f"{self.done:g}/{self.total:g}" + (f" {self.unit}" if self.unit else "")
-                + (f" ({rate:.3g}/s)" if rate > 0 else ""))
+        return f"{self.done:g}/{self.total:g}{unit}" + (f" ({rate:.3g}/s)" if rate > 0 else "")
 
     def update(self, done: float, text: str = "", force: bool = False) -> None:
         self.done = min(float(done), self.total) if self.total > 0 else float(done)
@@ -204,7 +200,6 @@ class Progress:
         if not force and now - self.last < self.interval:
             return
         self.last = now
-        self.lines += 1
         left = self.left() if self.total > 0 and self.done - self.initial >= 0.01 * self.total else math.inf
         self._line(f"{self.what}: {self._amount()}" + (f", {text}" if text else "")
                    + f"; {_clock(now - self.t0)} elapsed, "

@@ -60,6 +60,20 @@ def test_the_models_keep_their_colours_and_other_labels_get_their_own(results):
     assert lines[1].get_label() == "mine" and lines[1].get_color() not in figures.COLOURS.values()
 
 
-def test_without_axes_a_new_figure_of_no_backend(results):
-    ax = figures.plot_pressure(results)
-    assert isinstance(ax.figure, Figure) and ax.get_yscale() == "log"
+def test_without_axes_a_figure_of_no_backend_or_the_callers_pyplot():
+    """Without ax=: a Figure of the object API where the caller has not imported pyplot (none
+    is imported then); pyplot's own figure where the caller uses pyplot (a notebook: it shows
+    inline like the user's other figures)."""
+    import subprocess
+    import sys
+    code = ("import sys, radial\n"
+            "from compare import figures\n"
+            "r = {'radial': radial.solve(radial.load_scene('sand-404'), cells=40, history=True)}\n"
+            "ax = figures.plot_pressure(r)\n"
+            "print(ax.get_yscale(), 'matplotlib.pyplot' in sys.modules, ax.figure.canvas.manager is None)\n"
+            "import matplotlib.pyplot as plt\n"
+            "ax = figures.plot_pressure(r)\n"
+            "print(plt.get_fignums() == [ax.figure.number])\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == ["log", "False", "True", "True"], p.stdout
