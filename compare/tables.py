@@ -65,7 +65,7 @@ def sweep_frame(where):
     floats). An empty cell (a number the model did not give, an optional scene key the base
     leaves unset) is NaN. where: the sweep's output folder, its results.csv, or the dict
     compare.sweep.run_sweep returned if it names the folder or the table (one of the keys
-    table, results, out, folder, path). df.attrs: "units" (the scene keys' and the outputs'),
+    table, or out as a caller may add it). df.attrs: "units" (the scene keys' and the outputs'),
     "sweep" (sweep.json beside the table, without its wall times, if it is there)."""
     pd = pandas()
     if isinstance(where, dict):
