@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 import radial
+from radial import _signals
 from radial.scene import SceneError, load_scene
 
 from .names import MODELS, RESOLUTIONS
@@ -629,7 +630,7 @@ def run_calibration(spec, out, *, workers=None, scheduler=None, force=False, ech
                 kept_line = f"{len(ev.order)} evaluation(s) kept in evaluations.json (run the same command again to go on)"
             except OSError as w:
                 kept_line = f"the evaluations could not be written ({w})"
-            why = "interrupted" if isinstance(e, KeyboardInterrupt) else f"stopped by an error ({type(e).__name__})"
+            why = "interrupted" if _signals.is_interrupt(e) else f"stopped by an error ({type(e).__name__})"
             print(f"{shown}: {why}; {kept_line}", file=sys.stderr)
         raise
     finally:

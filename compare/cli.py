@@ -456,8 +456,13 @@ def _unraisable(info):
     """Python's report of an exception it cannot raise (one in a ctypes or weakref callback),
     but for our KeyboardInterrupt: a Ctrl-C / SIGTERM that landed in llvmlite's object-cache
     callback would print an "Exception ignored ... Traceback"; the signal is recorded
-    (radial._signals) and acted on at the solver's next safe point instead."""
+    (radial._signals) and acted on at the solver's next safe point instead. Once a signal has
+    asked the command to stop, every such report is a consequence of it and is left out too
+    (an llvmlite object whose construction the interrupt cut short fails in its __del__:
+    "AttributeError: 'PassBuilder' object has no attribute '_as_parameter_'", 1 try in 12)."""
     if info.exc_type is not None and issubclass(info.exc_type, KeyboardInterrupt):
+        return
+    if _SIGNAL[0] is not None:
         return
     sys.__unraisablehook__(info)
 
@@ -466,6 +471,8 @@ def _terminate(signum, frame):
     from radial import _signals
     _SIGNAL[0] = signum
     _signals.record(signum)            # kept where compiled code loses the exception (radial._signals)
+    if _signals.held():                # inside a clean-up that must finish: raised at its end
+        return
     raise KeyboardInterrupt            # SIGTERM cleans up as Ctrl-C does (no half-written output)
 
 

@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 import radial
+from radial import _signals
 from radial.problem import rise_label
 
 from .errors import EnvironmentFailure
@@ -469,6 +470,8 @@ def run_decompose(scene, out, resolution=DECOMPOSE_RESOLUTION, cells=200, force=
                     entries[i] = _record(lk, i, ki.result, ki.result.wall_time)
                 raise
             except Exception as ex:                       # the solver raised: a failed link, said and kept
+                if _signals.is_interrupt(ex):             # ... unless a Ctrl-C / SIGTERM caused it (radial._signals)
+                    raise KeyboardInterrupt from ex
                 if os.environ.get("COMPARE_DEBUG"):
                     raise
                 e = _record(lk, i, error=f"{type(ex).__name__}: {ex}")

@@ -84,8 +84,15 @@ def os_errors(where, after=""):
 
 @contextlib.contextmanager
 def signals_held():
-    """Ctrl-C and SIGTERM wait until the block is done (a folder swap is never left half-way)."""
+    """Ctrl-C and SIGTERM wait until the block is done (a folder swap is never left half-way).
+
+    The signals are blocked, and the command line's handler, should Python run it inside the
+    block (a signal that reached the process just before it: CI, 2026-12-18, a second Ctrl-C
+    30 ms after the first cut an interrupted sweep's last save short), only records the signal
+    (radial._signals.hold); the block's end raises the KeyboardInterrupt instead."""
+    from radial import _signals
     sigs = {signal.SIGINT, signal.SIGTERM}
+    _signals.hold()
     try:
         old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
     except (AttributeError, ValueError, OSError):
@@ -95,6 +102,8 @@ def signals_held():
     finally:
         if old is not None:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        if _signals.release():
+            raise KeyboardInterrupt
 
 
 # -- atomic files ------------------------------------------------------------------------

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 import radial
+from radial import _signals
 from radial.ballistics import final_ground
 
 from .errors import UsageError
@@ -154,7 +155,7 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution=DEFAULT_RESOLUT
             staged.discard()
         if not isinstance(e, OSError):
             kept = "its previous contents are unchanged" if staged.out.exists() else "nothing was written"
-            why = "interrupted" if isinstance(e, KeyboardInterrupt) else "the run did not finish"
+            why = "interrupted" if _signals.is_interrupt(e) else "the run did not finish"
             print(f"{shown}: {why}; {kept}", file=sys.stderr)
         raise
     shown = shown if where == staged.out else where

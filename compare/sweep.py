@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 import radial
+from radial import _signals
 from radial.problem import RADIAL_OUTCOMES
 from radial.scene import SCHEMA, SceneError, load_scene
 
@@ -509,9 +510,11 @@ def run_sweep(spec, out, *, workers=None, scheduler=None, chunk=None, echo=print
             _run_dask(client, args, chunks, take)
         elif (workers or _cpus()) == 1 or len(chunks) <= 1:
             for c in chunks:
+                _signals.check()        # a Ctrl-C that compiled code swallowed (radial._signals)
                 take(run_chunk(*args, c))
         else:
             warm_kernels(spec.models, spec.base)
+            _signals.check()            # ... in the compile, say: no workers are started
             _run_pool(workers or _cpus(), args, chunks, take)
     except BaseException as e:          # keep every finished row, whatever stopped the sweep
         from .outputs import signals_held
@@ -533,7 +536,7 @@ def _keep_rows(e, prog, save, folder, out, rows, n_total):
         kept = (f"the last table could not be written ({w}); "
                 + ("results.csv holds the rows written before" if (folder / "results.csv").exists()
                    else "no rows were kept"))
-    why = "interrupted" if isinstance(e, KeyboardInterrupt) else f"stopped by an error ({type(e).__name__})"
+    why = "interrupted" if _signals.is_interrupt(e) else f"stopped by an error ({type(e).__name__})"
     print(f"{out}: {why}; {kept}", file=sys.stderr)
 
 
@@ -615,6 +618,7 @@ def _worker(conn, parent):
     import traceback
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _signals.clear()                    # the parent's recorded stop and held clean-up are not this process's
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     _die_with_parent(parent)
     while True:
@@ -689,6 +693,7 @@ def _run_pool(workers, args, chunks, take, fn=None):
                         sys.stderr.write(f"in the sweep worker:\n{msg[2]}")
                     raise msg[1]
                 take(msg[1])
+                _signals.check()                    # a Ctrl-C that compiled code swallowed
                 if pending:
                     _send(c, (fn, (*args, pending.pop())), died)
                 else:

@@ -706,7 +706,7 @@ def _drive(run):
             run.remesh_if_needed()
         except KeyboardInterrupt:
             run.restore(snap)
-        except SystemError as e:                # numba's dispatch hit by the interrupt (radial._signals)
+        except Exception as e:                  # numba's dispatch or cache hit by the interrupt (radial._signals)
             if not _signals.is_interrupt(e):
                 raise
             run.restore(snap)

@@ -8,12 +8,21 @@ set". CI met both (a SIGTERM 2 s into the fem2d stage with a cold numba cache: e
 finished run, or exit 1 with that SystemError). So the handler also records the signal here:
 the solvers check it at their safe points (fem2d at the start of each step) and raise
 KeyboardInterrupt there, and `is_interrupt` recognises the SystemError for what it is.
+
+A third form, with a cold cache: the KeyboardInterrupt lands in llvmlite's object-cache
+callback (Python reports it as unraisable and goes on), the library is left without its object
+code, and numba's cache save then raises "RuntimeError: no compiled object yet for <Library
+...>", an exception with no KeyboardInterrupt in its chain (CI, 2026-12-18: a Ctrl-C 1.2 s into
+a pool sweep, while the main process compiled the kernels; 2 tries in 16 by
+scripts/cold_interrupts.py). So once a stop is recorded, any exception is taken as its
+consequence: the user asked to stop, and the command stops as asked.
 """
 from __future__ import annotations
 
-__all__ = ["record", "clear", "pending", "check", "is_interrupt"]
+__all__ = ["record", "clear", "pending", "check", "is_interrupt", "hold", "release", "held"]
 
 _PENDING = [None]
+_HOLD = [0, False]        # depth of the clean-ups that must finish; a signal came during them
 
 
 def record(signum) -> None:
@@ -23,6 +32,31 @@ def record(signum) -> None:
 
 def clear() -> None:
     _PENDING[0] = None
+    _HOLD[:] = [0, False]
+
+
+def hold() -> None:
+    """A clean-up that must finish starts (compare.outputs.signals_held): a signal that comes
+    now is recorded and acted on at its end, not raised inside it."""
+    _HOLD[0] += 1
+
+
+def held() -> bool:
+    """Inside such a clean-up (the handler then records the signal and returns); marks that
+    a signal came."""
+    if _HOLD[0] > 0:
+        _HOLD[1] = True
+        return True
+    return False
+
+
+def release() -> bool:
+    """The clean-up is done; True if it was the outermost and a signal came during it."""
+    _HOLD[0] = max(_HOLD[0] - 1, 0)
+    if _HOLD[0] == 0 and _HOLD[1]:
+        _HOLD[1] = False
+        return True
+    return False
 
 
 def pending():
@@ -37,7 +71,10 @@ def check() -> None:
 
 
 def is_interrupt(exc: BaseException) -> bool:
-    """A KeyboardInterrupt, or an exception caused by one (numba's SystemError)."""
+    """A KeyboardInterrupt, an exception caused by one (numba's SystemError), or any exception
+    raised while a stop is recorded (numba's RuntimeError of a half-compiled library)."""
+    if _PENDING[0] is not None:
+        return True
     seen = set()
     while exc is not None and id(exc) not in seen:
         if isinstance(exc, KeyboardInterrupt):

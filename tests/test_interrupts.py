@@ -410,3 +410,127 @@ def test_an_interrupt_in_a_callback_prints_no_traceback_other_errors_still_do():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0 and p.stdout.strip() == "after the interrupt"
     assert "KeyboardInterrupt" not in p.stderr and "ValueError: a real bug" in p.stderr, p.stderr
+
+
+def test_any_error_after_a_recorded_stop_is_the_stop_a_real_bug_is_not():
+    """numba's cache save after a KeyboardInterrupt lost in llvmlite's callback raises a
+    RuntimeError with no KeyboardInterrupt in its chain (CI, 2026-12-18)."""
+    from radial import _signals
+    half = RuntimeError("no compiled object yet for <Library 'initial_velocity' at 0x1>")
+    assert not _signals.is_interrupt(half)               # no stop recorded: an error like any other
+    _signals.record(signal.SIGINT)
+    try:
+        assert _signals.is_interrupt(half)
+    finally:
+        _signals.clear()
+    assert not _signals.is_interrupt(half)
+
+
+def _sweep_spec(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text('base = "sand-404"\nmodels = ["radial"]\ncells = 100\n'
+                    '[vary]\n"medium.friction" = {values = [0.5, 0.6, 0.7, 0.8]}\n')
+    return spec
+
+
+@pytest.mark.parametrize("stopped", [True, False])
+def test_a_pool_sweep_whose_kernel_compile_the_stop_cut_short(monkeypatch, capsys, tmp_path, stopped):
+    """The CI failure, by hand: warm_kernels (the main process compiling before the fork) ends in
+    numba's RuntimeError. After a recorded Ctrl-C that is an interrupt (130, "interrupted"); with
+    no stop recorded it stays an internal error (status 1)."""
+    import compare.sweep
+    from compare.cli import main
+    from radial import _signals
+
+    def warm(*a):
+        if stopped:
+            _signals.record(signal.SIGINT)
+        raise RuntimeError("no compiled object yet for <Library 'initial_velocity' at 0x1>")
+    monkeypatch.setattr(compare.sweep, "warm_kernels", warm)
+    code = main(["sweep", str(_sweep_spec(tmp_path)), "--out", str(tmp_path / "o"), "--workers", "2"])
+    err = capsys.readouterr().err
+    if stopped:
+        assert code == 130, err
+        assert "o: interrupted; 0 of 4 variants kept" in err and err.strip().endswith("interrupted")
+        assert "internal error" not in err
+    else:
+        assert code == 1, err
+        assert "stopped by an error (RuntimeError)" in err and "internal error: RuntimeError" in err
+    assert _signals.pending() is None                   # main leaves no stop behind for the caller
+
+
+def test_after_a_stop_a_half_built_objects_del_prints_nothing_before_it_does():
+    """An llvmlite object whose __init__ the interrupt cut short fails in __del__ ("'PassBuilder'
+    object has no attribute '_as_parameter_'", 1 cold-cache try in 12): once a signal asked the
+    command to stop, compare's hook leaves the report out; before any signal it is printed."""
+    code = ("import sys, signal\n"
+            "from compare import cli\n"
+            "sys.unraisablehook = cli._unraisable\n"
+            "class Half:\n"
+            "    def __del__(self): self._as_parameter_\n"
+            "Half()\n"
+            "print('before', flush=True)\n"
+            "cli._SIGNAL[0] = signal.SIGINT\n"
+            "Half()\n"
+            "print('after', flush=True)\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and p.stdout.split() == ["before", "after"]
+    assert p.stderr.count("AttributeError") == 1 and p.stderr.count("Traceback") == 1, p.stderr
+
+
+def test_decompose_takes_an_error_after_a_stop_as_the_stop(monkeypatch, capsys, tmp_path):
+    """A link whose solver raised after a recorded Ctrl-C is not a failed link: decompose stops."""
+    import compare.decompose
+    from compare.cli import main
+    from radial import _signals
+    calls = []
+
+    def solve(lk, *a, **k):
+        calls.append(lk)
+        _signals.record(signal.SIGINT)
+        raise RuntimeError("no compiled object yet for <Library 'x' at 0x1>")
+    monkeypatch.setattr(compare.decompose, "_solve", solve)
+    code = main(["decompose", "sand-404", "--out", str(tmp_path / "d")])
+    err = capsys.readouterr().err
+    assert code == 130 and len(calls) == 1, err
+    assert "interrupted; the finished links are kept" in err and "internal error" not in err
+
+
+def test_a_signal_handled_inside_a_held_clean_up_lets_it_finish_then_stops():
+    """CI, 2026-12-18: a second Ctrl-C 30 ms after the first reached the process just before
+    the interrupted sweep's last save; Python ran the handler inside signals_held (the signal
+    was already in) and its KeyboardInterrupt cut the save and its message short. Now the
+    handler only records it there, and the block's end raises it."""
+    from compare import cli
+    from compare.outputs import signals_held
+    from radial import _signals
+    done = []
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with signals_held():
+                with signals_held():                       # nested: raised at the outermost end
+                    cli._terminate(signal.SIGINT, None)    # as Python runs the handler inside the block
+                    done.append("saved")
+                done.append("said")
+        assert done == ["saved", "said"]
+        with pytest.raises(KeyboardInterrupt):             # outside a block: raised at once
+            cli._terminate(signal.SIGINT, None)
+        with signals_held():                               # no signal: nothing raised
+            done.append("again")
+    finally:
+        _signals.clear()
+        cli._SIGNAL[0] = None
+    assert done[-1] == "again"
+
+
+def test_a_stop_swallowed_in_the_kernel_compile_starts_no_worker(monkeypatch, capsys, tmp_path):
+    """warm_kernels returned although a Ctrl-C came during it (numba lost the exception): the
+    sweep stops before the pool, instead of running every variant first."""
+    import compare.sweep
+    from compare.cli import main
+    from radial import _signals
+    monkeypatch.setattr(compare.sweep, "warm_kernels", lambda *a: _signals.record(signal.SIGINT))
+    monkeypatch.setattr(compare.sweep, "_run_pool", lambda *a, **k: pytest.fail("the pool was started"))
+    code = main(["sweep", str(_sweep_spec(tmp_path)), "--out", str(tmp_path / "o"), "--workers", "2"])
+    err = capsys.readouterr().err
+    assert code == 130 and "o: interrupted; 0 of 4 variants kept" in err, err
