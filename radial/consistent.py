@@ -64,12 +64,13 @@ def _cbrt_newton(x, guess):
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
-def _stresses(N, dt, mu, rho, c, k, p1, p2, M, cr, cs, r1c, r1n, r2n, Qh, Qn, Nlag, Nn, F, want):
+def _stresses(N, dt, mu, rho, c, k, p1, p2, M, cr, cs, r1c, r1n, r2n, Kn, Cn, Qh, Qn, Nlag, Nn, F, want):
     """(C4)-(C7) over the step at the new geometry: elastic trials of sigma_n and tau from the
     midpoint flux Qh; the pressure (C6) at each point (the points inside it this step's, the
     ray's totals N and G the last step's, its own share taken in the return); the returns (C7),
     the normal mode first; the forces (C5) into Nn (the normal resistance of each ray) and F
-    (F[j + 1] = F_{j+1/2}, F[0] = 0: symmetry). With `want`, also the step's plastic work, the
+    (F[j + 1] = F_{j+1/2}, F[0] = 0: symmetry). Kn, Cn: (C1) and (C2) of each ray at the new
+    geometry. With `want`, also the step's plastic work, the
     elastic energy and the fraction of the points at yield. Returns (plastic work, elastic
     energy, fraction, min dt^2 of (C8))."""
     nq = cr.rinit3.shape[1]
@@ -93,11 +94,10 @@ def _stresses(N, dt, mu, rho, c, k, p1, p2, M, cr, cs, r1c, r1n, r2n, Qh, Qn, Nl
         d_old = r1c[i] * r1c[i] * r1c[i] - cr.r1_0_3[i]
         d_new = r1 * r1 * r1 - cr.r1_0_3[i]
         dmid = 0.5 * (d_old + d_new)
-        S = sum_squares(r1, r2)
-        K = field_inertia(M[i], S, r1, r2)
+        K = Kn[i]
         inv_K = 1.0 / K
         Qi = Qn[i]
-        qd = inviscid_acceleration(p1, p2, rho, K, convective_factor(M[i], S, r1, r2), cr.rho_g_cos[i], r2 - r1, Qi)
+        qd = inviscid_acceleration(p1, p2, rho, K, Cn[i], cr.rho_g_cos[i], r2 - r1, Qi)
         inv_r1 = 1.0 / r1
         rgc = cr.rho_g_cos[i]
         nl = Nlag[i]
@@ -260,6 +260,19 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
     eel = 0.0
     pfrac = 0.0
     stop_at = steps + budget
+    # sum_squares, (C1) and (C2) of each ray at the step's start (c) and end (e), each evaluated
+    # once a step
+    Sc = np.empty(n)
+    Kc = np.empty(n)
+    Cc = np.empty(n)
+    Se = np.empty(n)
+    Ke = np.empty(n)
+    Ce = np.empty(n)
+    for i in range(n):
+        S = sum_squares(r1c[i], r2c[i])
+        Sc[i] = S
+        Kc[i] = field_inertia(M[i], S, r1c[i], r2c[i])
+        Cc[i] = convective_factor(M[i], S, r1c[i], r2c[i])
     while status == RUNNING and steps < stop_at:
         dt = dt_free
         if has_tau:
@@ -281,9 +294,8 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
         for i in range(N):
             a1 = r1c[i]
             a2 = r2c[i]
-            S = sum_squares(a1, a2)
-            K = field_inertia(M[i], S, a1, a2)
-            conv = convective_factor(M[i], S, a1, a2)
+            K = Kc[i]
+            conv = Cc[i]
             b = P[i] + 0.5 * dt * Fx[i]
             a = dt * conv / (4.0 * rho * K * K)
             disc = 1.0 + 4.0 * a * b
@@ -340,21 +352,24 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
             status = FAILED
             break
         # --- the flux at the new geometry with P^{n+1/2}, then the stresses (C4)-(C7) ----------
-        for i in range(N):
+        for i in range(n):
             S = sum_squares(r1n[i], r2n[i])
-            Qn[i] = Ph[i] / (rho * field_inertia(M[i], S, r1n[i], r2n[i]))
+            Se[i] = S
+            Ke[i] = field_inertia(M[i], S, r1n[i], r2n[i])
+            Ce[i] = convective_factor(M[i], S, r1n[i], r2n[i])
+        for i in range(N):
+            Qn[i] = Ph[i] / (rho * Ke[i])
         Qn[N] = 0.0
         if has_tau:
             diss, eel, pfrac, min_dt2 = _stresses(N, dt, mu, rho, c, k, p1n, p2, M, cr, cs, r1c, r1n, r2n,
-                                                  Qh, Qn, Nlag, Nn, Fj, want_hist)
+                                                  Ke, Ce, Qh, Qn, Nlag, Nn, Fj, want_hist)
             dplast += diss
         # --- the new force (C3) and the second kick ------------------------------------------
         wstep = 0.0
         for i in range(N):
-            S = sum_squares(r1n[i], r2n[i])
-            Mi = M[i]
-            K = field_inertia(Mi, S, r1n[i], r2n[i])
-            conv = convective_factor(Mi, S, r1n[i], r2n[i])
+            S = Se[i]
+            K = Ke[i]
+            conv = Ce[i]
             nn = 0.0
             gi = 0.0
             if has_tau:
@@ -363,7 +378,7 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
             fx = ray_force(p1n, p2, cr.rho_g_cos[i], r2n[i] - r1n[i], nn, gi)   # (C3)
             if want_hist and has_tau:
                 # work against the inter-ray forces, trapezoidal in time (the kicks' own rule)
-                Qc = P[i] / (rho * field_inertia(Mi, sum_squares(r1c[i], r2c[i]), r1c[i], r2c[i]))
+                Qc = P[i] / (rho * Kc[i])
                 wstep += dc[i] * (Qc * G[i] + Qn[i] * gi)
             G[i] = gi
             Fx[i] = fx
@@ -399,6 +414,9 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
                 hrow += 1
         r1c, r1n = r1n, r1c
         r2c, r2n = r2n, r2c
+        Sc, Se = Se, Sc
+        Kc, Ke = Ke, Kc
+        Cc, Ce = Ce, Cc
         vc, vn = vn, vc
         tc, tn = tn, tc
         par_ = 1 - par_

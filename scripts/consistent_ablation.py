@@ -1,0 +1,73 @@
+"""Where the consistent variant's step goes: the kernel timed as it is and with one piece of
+its point loop taken out at a time (each in a copy of the package in a temporary folder, its
+own numba cache; the answers of the cut copies are wrong, only their time is read). Sand-404,
+200 cells, the first 250 steps, best of 3 x 10 solves; also the step counts of the whole solve
+with and without friction (docs/limits.md, "The consistent radial variant").
+
+    python scripts/consistent_ablation.py
+"""
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CUTS = {
+    "as it is": None,
+    "no normal return (C7) (sigma_n = its trial)": (
+        "s, y = normal_return(st, t2, c + k * p, k * (a_loc + 0.5 * SQRT6 * wq))", "s, y = st, c + k * p"),
+    "no point pressure (C6)": (
+        "p = point_pressure(p1, rho, qd, Qi, inv_K, r1, inv_r1, rr, inv_r, rgc, nl, acc)", "p = p1 + acc"),
+    "no shear return (C7)": ("b = yield_scale(math.sqrt(s2), tt, Y)", "b = 1.0"),
+    "no cube root of the points": ("rr = _cbrt_newton(r3n, cs.rq[i, q])", "rr = cs.rq[i, q]"),
+}
+TIMER = """
+import time, radial
+sc = radial.load_scene("sand-404").replace(**{"model.variant": "consistent"})
+radial.solve(sc, 200, max_steps=250)
+best = 1e9
+for _ in range(3):
+    t0 = time.perf_counter()
+    for _ in range(10):
+        r = radial.solve(sc, 200, max_steps=250)
+    best = min(best, (time.perf_counter() - t0) / 10 / r.steps)
+print(best)
+"""
+
+
+def timed(cut):
+    with tempfile.TemporaryDirectory() as tmp:
+        shutil.copytree(ROOT / "radial", Path(tmp) / "radial", ignore=shutil.ignore_patterns("__pycache__"))
+        if cut:
+            f = Path(tmp) / "radial" / "consistent.py"
+            text = f.read_text()
+            assert text.count(cut[0]) == 1, cut[0]
+            f.write_text(text.replace(*cut))
+        env = {**os.environ, "PYTHONPATH": tmp, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache")}
+        out = subprocess.run([sys.executable, "-c", TIMER], cwd=tmp, env=env, capture_output=True, text=True, check=True)
+        return float(out.stdout.split()[-1])
+
+
+def main():
+    import radial
+    base = None
+    print("| the point loop | us a step | share of the step |\n|---|---|---|")
+    for name, cut in CUTS.items():
+        t = timed(cut)
+        base = t if base is None else base
+        print(f"| {name} | {t * 1e6:.1f} | {'' if cut is None else f'{1 - t / base:.0%} saved'} |", flush=True)
+    sc = radial.load_scene("sand-404").replace(**{"model.variant": "consistent"})
+    free = sc.replace(**{"medium.friction": 0.0, "medium.cohesion": 0.0})
+    for label, s in (("with friction", sc), ("frictionless (no stresses, no CFL limit of (C8))", free)):
+        radial.solve(s, 200)
+        import time
+        t0 = time.perf_counter()
+        for _ in range(10):
+            r = radial.solve(s, 200)
+        print(f"whole solve, {label}: {r.steps} steps, {(time.perf_counter() - t0) / 10 * 1e3:.2f} ms")
+
+
+if __name__ == "__main__":
+    main()
