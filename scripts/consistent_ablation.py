@@ -5,6 +5,11 @@ own numba cache; the answers of the cut copies are wrong, only their time is rea
 with and without friction (docs/limits.md, "The consistent radial variant").
 
     python scripts/consistent_ablation.py
+    python scripts/consistent_ablation.py --modes    # R+ with one mode or term cut (docs/validation.md)
+
+With --modes, the same cut copies give R+ where the variant ends as a camouflet or far from the
+continuum held to its own rays (docs/validation.md, "Over the validity map"): which of its
+stresses stops the dome.
 """
 import os
 import shutil
@@ -23,6 +28,23 @@ CUTS = {
     "no shear return (C7)": ("b = yield_scale(math.sqrt(s2), tt, Y)", "b = 1.0"),
     "no cube root of the points": ("rr = _cbrt_newton(r3n, cs.rq[i, q])", "rr = cs.rq[i, q]"),
 }
+MODES = {
+    "as it is": None,
+    "no shear mode (tau = 0)": ("            s = b * tt\n", "            s = 0.0 * tt\n"),
+    "no normal mode (sigma_n = 0)": ("s, y = normal_return(st, t2, c + k * p, k * (a_loc + 0.5 * SQRT6 * wq))",
+                                     "s, y = 0.0, max(c + k * p, 0.0)"),
+    "no own share of the pressure in the return": ("k * (a_loc + 0.5 * SQRT6 * wq))", "0.0)"),
+    "the pressure without the normal deviator": ("rr, inv_r, rgc, nl, acc)", "rr, inv_r, rgc, 0.0, 0.0)"),
+}
+CASES = (("sand-404", 0.1, 1.0), ("sand-404", 0.078, 1.0), ("sand-404", 0.078, 0.5), ("schooner", 135.0, 0.45),
+         ("schooner", 108.0, 0.6))
+RADII = """
+import radial
+for base, H, k in %r:
+    sc = radial.load_scene(base).replace(**{"charge.depth": H, "medium.friction": k, "model.variant": "consistent"})
+    r = radial.solve(sc, 200)
+    print(f"{r.crater_radius:.4g} m" if r.outcome == "ejection" else f"{r.outcome} at {r.breakdown_time:.3g} s")
+""" % (CASES,)
 TIMER = """
 import time, radial
 sc = radial.load_scene("sand-404").replace(**{"model.variant": "consistent"})
@@ -37,7 +59,7 @@ print(best)
 """
 
 
-def timed(cut):
+def timed(cut, code=None):
     with tempfile.TemporaryDirectory() as tmp:
         shutil.copytree(ROOT / "radial", Path(tmp) / "radial", ignore=shutil.ignore_patterns("__pycache__"))
         if cut:
@@ -46,12 +68,22 @@ def timed(cut):
             assert text.count(cut[0]) == 1, cut[0]
             f.write_text(text.replace(*cut))
         env = {**os.environ, "PYTHONPATH": tmp, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache")}
-        out = subprocess.run([sys.executable, "-c", TIMER], cwd=tmp, env=env, capture_output=True, text=True, check=True)
-        return float(out.stdout.split()[-1])
+        out = subprocess.run([sys.executable, "-c", code or TIMER], cwd=tmp, env=env, capture_output=True, text=True,
+                             check=True)
+        return out.stdout.strip().splitlines() if code else float(out.stdout.split()[-1])
+
+
+def modes():
+    print("| the variant | " + " | ".join(f"{b} H {h:g}, k {k:g}" for b, h, k in CASES) + " |")
+    print("|---" * (len(CASES) + 1) + "|")
+    for name, cut in MODES.items():
+        print(f"| {name} | " + " | ".join(timed(cut, RADII)) + " |", flush=True)
 
 
 def main():
     import radial
+    if "--modes" in sys.argv[1:]:
+        return modes()
     base = None
     print("| the point loop | us a step | share of the step |\n|---|---|---|")
     for name, cut in CUTS.items():
