@@ -513,10 +513,11 @@ def main(argv=None) -> int:
     _SIGNAL[0] = None
     _signals.clear()
     old_int = None
+    old_term = None
     old_hook = sys.unraisablehook
     sys.unraisablehook = _unraisable
     try:
-        signal.signal(signal.SIGTERM, _terminate)
+        old_term = signal.signal(signal.SIGTERM, _terminate)
         if signal.getsignal(signal.SIGINT) is signal.default_int_handler:   # Ctrl-C: recorded too
             old_int = signal.signal(signal.SIGINT, _terminate)
     except ValueError:                 # not in the main thread (a caller's worker): leave it
@@ -553,7 +554,7 @@ def main(argv=None) -> int:
             print(f"error: {getattr(e, 'filename', None) or 'compare'}: {e.strerror or e}", file=sys.stderr)
         return 2
     except Exception as e:             # a bug of compare: say so in one line
-        if _signals.is_interrupt(e):   # Ctrl-C / SIGTERM inside numba's dispatch (radial._signals)
+        if _signals.is_interrupt(e) and not os.environ.get("COMPARE_DEBUG"):   # Ctrl-C / SIGTERM inside numba (radial._signals)
             with _Stopping(restore=argv is not None):
                 sig = _SIGNAL[0] or signal.SIGINT
                 print("interrupted" if sig == signal.SIGINT else "terminated", file=sys.stderr)
@@ -570,11 +571,13 @@ def main(argv=None) -> int:
         _signals.clear()
         if argv is not None:
             sys.unraisablehook = old_hook
-        if old_int is not None and argv is not None:
-            try:
-                signal.signal(signal.SIGINT, old_int)
-            except ValueError:
-                pass
+        if argv is not None:           # called from Python: the caller's handlers back
+            for sig, h in ((signal.SIGINT, old_int), (signal.SIGTERM, old_term)):
+                if h is not None:
+                    try:
+                        signal.signal(sig, h)
+                    except ValueError:
+                        pass
 
 
 if __name__ == "__main__":

@@ -485,8 +485,8 @@ def run_decompose(scene, out, resolution=DECOMPOSE_RESOLUTION, cells=200, force=
             d["interrupted"] = f"after {sum(1 for e in entries.values() if e['outcome'] != 'interrupted')} of " \
                                f"{len(links)} links"
             save()
-        print(f"{folder.shown}: interrupted; the finished links are kept in decompose.json, decompose.md and "
-              "decompose.csv (\"complete\": false)", file=sys.stderr)
+            print(f"{folder.shown}: interrupted; the finished links are kept in decompose.json, decompose.md and "
+                  "decompose.csv (\"complete\": false)", file=sys.stderr)
         raise
     d["complete"] = True
     save()

@@ -83,26 +83,29 @@ def os_errors(where, after=""):
 
 
 @contextlib.contextmanager
-def signals_held():
+def signals_held(raise_at_end=True):
     """Ctrl-C and SIGTERM wait until the block is done (a folder swap is never left half-way).
 
     The signals are blocked, and the command line's handler, should Python run it inside the
     block (a signal that reached the process just before it: CI, 2026-12-18, a second Ctrl-C
     30 ms after the first cut an interrupted sweep's last save short), only records the signal
-    (radial._signals.hold); the block's end raises the KeyboardInterrupt instead."""
+    (radial._signals.hold); the block's end raises the KeyboardInterrupt instead, or, with
+    raise_at_end False (a commit of finished outputs: the caller goes on to say where they are),
+    leaves it recorded for the command line, which ends with 130 / 143 when the command returns."""
     from radial import _signals
     sigs = {signal.SIGINT, signal.SIGTERM}
-    _signals.hold()
+    old = None
     try:
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
-    except (AttributeError, ValueError, OSError):
-        old = None
-    try:
+        _signals.hold()                # inside the try: released whatever lands after it
+        try:
+            old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+        except (AttributeError, ValueError, OSError):
+            old = None
         yield
     finally:
         if old is not None:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
-        if _signals.release():
+        if _signals.release() and raise_at_end:
             raise KeyboardInterrupt
 
 
@@ -394,7 +397,7 @@ class Staged:
         target = self.out
         if not complete and self._holds_complete_run():
             target = self.stale                        # never replace a finished run by an unfinished one
-        with signals_held(), os_errors(target, "; the previous outputs are unchanged"):
+        with signals_held(raise_at_end=False), os_errors(target, "; the previous outputs are unchanged"):
             _write_marker(self.tmp, self.command, os.listdir(self.tmp), complete=complete)
             if target.exists():
                 cmd, foreign = owner_of(target) if os.listdir(target) else (self.command, [])

@@ -144,6 +144,7 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution=DEFAULT_RESOLUT
         raise UsageError(f"compare run --only {only!r}: it must be one of {', '.join(MODELS)}")
     staged = Staged(out, "run", force=force)           # refuses a folder that is not ours, before any work
     shown = staged.shown
+    where = None
     try:
         run = compute(scene, only, cells, resolution, echo, timing)
         metrics = make_metrics(scene, run)
@@ -151,12 +152,15 @@ def run_scene(scene, out: Path, only=None, cells=200, resolution=DEFAULT_RESOLUT
             write_outputs(staged.tmp, scene, run, metrics, revolve, echo)
             where = staged.commit(complete=metrics["complete"], echo=echo)
     except BaseException as e:
-        with signals_held():                           # a second Ctrl-C does not cut the clean-up short
+        with signals_held():                           # a second Ctrl-C cuts neither the clean-up nor its line short
             staged.discard()
-        if not isinstance(e, OSError):
-            kept = "its previous contents are unchanged" if staged.out.exists() else "nothing was written"
-            why = "interrupted" if _signals.is_interrupt(e) else "the run did not finish"
-            print(f"{shown}: {why}; {kept}", file=sys.stderr)
+            if not isinstance(e, OSError):
+                if where is not None:                  # the stop came after the commit: the outputs are whole
+                    kept = f"the outputs are complete in {where}"
+                else:
+                    kept = "its previous contents are unchanged" if staged.out.exists() else "nothing was written"
+                why = "interrupted" if _signals.is_interrupt(e) else "the run did not finish"
+                print(f"{shown}: {why}; {kept}", file=sys.stderr)
         raise
     shown = shown if where == staged.out else where
     names = sorted(p.name for p in where.iterdir() if not p.name.startswith("."))
@@ -208,6 +212,7 @@ def compute(scene, only, cells, resolution, echo=print, timing=1) -> Run:
             f = fem2d.solve(scene, resolution=resolution, profile_times=profile_times,
                             frame_times=list(np.linspace(0.0, 1.5 * tb, N_FRAMES)))
         except fem2d.Interrupted as e:          # keep what was computed, marked incomplete
+            _signals.acted()                    # errors while writing it are errors again (radial._signals)
             f = e.result
             run.interrupted = f"fem2d stopped at t = {f.breakdown_time:.6g} s after {f.steps} steps"
             echo(f"interrupted: {run.interrupted}; writing what was computed")

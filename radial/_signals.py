@@ -19,7 +19,7 @@ consequence: the user asked to stop, and the command stops as asked.
 """
 from __future__ import annotations
 
-__all__ = ["record", "clear", "pending", "check", "is_interrupt", "hold", "release", "held"]
+__all__ = ["record", "clear", "acted", "pending", "check", "is_interrupt", "hold", "release", "held"]
 
 _PENDING = [None]
 _HOLD = [0, False]        # depth of the clean-ups that must finish; a signal came during them
@@ -35,9 +35,17 @@ def clear() -> None:
     _HOLD[:] = [0, False]
 
 
+def acted() -> None:
+    """The recorded stop has been acted on (fem2d returned its result up to the stop, and the
+    caller writes it and says so): errors after this are errors again, not the stop."""
+    _PENDING[0] = None
+
+
 def hold() -> None:
     """A clean-up that must finish starts (compare.outputs.signals_held): a signal that comes
     now is recorded and acted on at its end, not raised inside it."""
+    if _HOLD[0] == 0:
+        _HOLD[1] = False       # a mark left by an earlier block (a race in its release) is not this one's
     _HOLD[0] += 1
 
 

@@ -534,3 +534,83 @@ def test_a_stop_swallowed_in_the_kernel_compile_starts_no_worker(monkeypatch, ca
     code = main(["sweep", str(_sweep_spec(tmp_path)), "--out", str(tmp_path / "o"), "--workers", "2"])
     err = capsys.readouterr().err
     assert code == 130 and "o: interrupted; 0 of 4 variants kept" in err, err
+
+
+def test_a_stop_during_the_commit_leaves_the_outputs_whole_and_says_so(monkeypatch, capsys, tmp_path):
+    """Review, 2026-12-18: a Ctrl-C whose handler Python ran inside the commit raised at the
+    held block's end, after the new outputs were in place, and the run said "its previous
+    contents are unchanged". Now the commit finishes, the run says where its outputs are and
+    the command ends 130."""
+    import compare.outputs
+    from compare import cli
+    real = compare.outputs._write_marker
+
+    def marker(*a, **k):
+        cli._terminate(signal.SIGINT, None)              # as Python runs the handler inside the commit
+        return real(*a, **k)
+    monkeypatch.setattr(compare.outputs, "_write_marker", marker)
+    out = tmp_path / "o"
+    code = cli.main(["run", "sand-404", "--only", "radial", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 130, err
+    assert json.loads((out / "metrics.json").read_text())["complete"] is True
+    assert "unchanged" not in err and "nothing was written" not in err and err.strip().endswith("interrupted")
+    assert not [q.name for q in tmp_path.iterdir() if q.name != "o"]       # no temporary folder left
+
+
+def test_a_bug_after_fem2d_was_interrupted_is_reported_as_a_bug(monkeypatch, capsys, tmp_path):
+    """compare run writes what fem2d computed up to a Ctrl-C; a bug in that writing is a bug
+    (status 1, "internal error"), not "interrupted" (the stop was acted on: radial._signals.acted)."""
+    import compare.run
+    import fem2d
+    from compare.cli import main
+    from radial import _signals
+    real = fem2d.solve
+
+    def stopped(scene, **k):
+        r = real(scene, resolution="coarse", max_steps=3, progress=False)
+        _signals.record(signal.SIGINT)
+        raise fem2d.Interrupted(r)
+
+    def bug(*a, **k):
+        raise TypeError("a bug in the writing")
+    monkeypatch.setattr(fem2d, "solve", stopped)
+    monkeypatch.setattr(compare.run, "make_metrics", bug)
+    code = main(["run", "sand-404", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 1 and "internal error: TypeError: a bug in the writing" in err, err
+
+
+def test_main_called_from_python_gives_the_callers_signal_handlers_back():
+    from compare.cli import main
+
+    def mine(*a):
+        pass
+    old_term = signal.signal(signal.SIGTERM, mine)
+    try:
+        assert main(["list", "scenes"]) == 0
+        assert signal.getsignal(signal.SIGTERM) is mine
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+
+
+def test_a_second_ctrl_c_in_the_clean_up_of_run_keeps_its_line(monkeypatch, capsys, tmp_path):
+    """The run's "interrupted; ..." line is printed inside the held clean-up, so that a second
+    Ctrl-C there (its handler run inside the block) does not cut it."""
+    import compare.outputs
+    import compare.run
+    from compare import cli
+
+    def compute(*a, **k):
+        raise KeyboardInterrupt
+    real = compare.outputs.Staged.discard
+
+    def discard(self):
+        cli._terminate(signal.SIGINT, None)
+        real(self)
+    monkeypatch.setattr(compare.run, "compute", compute)
+    monkeypatch.setattr(compare.outputs.Staged, "discard", discard)
+    code = cli.main(["run", "sand-404", "--only", "radial", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 130 and "o: interrupted; nothing was written" in err, err
