@@ -476,6 +476,27 @@ def _terminate(signum, frame):
     raise KeyboardInterrupt            # SIGTERM cleans up as Ctrl-C does (no half-written output)
 
 
+def _stop_status(code, program):
+    """The exit status of a command stopped by a signal. As the program (argv None) the process
+    ends here, its output flushed, without the interpreter's finalisation: a Ctrl-C that cut
+    numba's compilation short can leave llvmlite's objects half-built, and their destructors at
+    exit then abort the process ("double free or corruption", status -6 instead of 130: CI,
+    2026-12-18, a second Ctrl-C 0-150 ms after the first, a cold numba cache). Every output of
+    compare is written and closed by then; called from Python (argv given), the status is
+    returned."""
+    if not program:
+        return code
+    import logging
+    import os
+    for f in (sys.stdout, sys.stderr):
+        try:
+            f.flush()
+        except (OSError, ValueError):
+            pass
+    logging.shutdown()
+    os._exit(code)
+
+
 class _Stopping:
     """While the command stops (its last message printed), a second Ctrl-C or SIGTERM is
     ignored. As the program (argv None) it stays ignored until the process exits, so that an
@@ -540,7 +561,7 @@ def main(argv=None) -> int:
         with _Stopping(restore=argv is not None):
             sig = _SIGNAL[0] or signal.SIGINT
             print("interrupted" if sig == signal.SIGINT else "terminated", file=sys.stderr)
-        return 128 + int(sig)
+        return _stop_status(128 + int(sig), argv is None)
     except EnvironmentFailure as e:
         with _Stopping(restore=argv is not None):
             print(f"error: {e}", file=sys.stderr)
@@ -558,7 +579,7 @@ def main(argv=None) -> int:
             with _Stopping(restore=argv is not None):
                 sig = _SIGNAL[0] or signal.SIGINT
                 print("interrupted" if sig == signal.SIGINT else "terminated", file=sys.stderr)
-            return 128 + int(sig)
+            return _stop_status(128 + int(sig), argv is None)
         if os.environ.get("COMPARE_DEBUG"):
             raise
         with _Stopping(restore=argv is not None):
