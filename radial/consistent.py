@@ -38,7 +38,7 @@ from .kernel import (FAILED, FAST, FLOOR, F_FLOOR, H_DT, I_PARITY, I_STARTED, RU
                      _interp_state, _load, _outputs_and_end, _save_and_end, _store_start,
                      _thin_history)
 
-__all__ = ["ConsRays", "ConsState", "NQ", "run_dome_consistent"]
+__all__ = ["ConsRays", "ConsState", "NQ", "inter_ray_pressure_share", "run_dome_consistent"]
 
 # points along each ray (verified by benchmarks/consistent_points.py: R+ moves < 0.5% from 8 to 32)
 NQ = 8
@@ -424,3 +424,46 @@ def run_dome_consistent(rays, cr, par, outs, state, cs, budget):
         dt_free = min(est, 1.25 * dt_free)
     return _save_and_end(state, outs, held, par_, p1, V1, t, wtau, dplast, min_dt2, dt_free, status, steps, krise,
                          ktime, hrow, hstride, n_held_steps, H, r1c, r2c, vc, tc)
+
+
+def inter_ray_pressure_share(rays, cr, rq, tau, at="radius"):
+    """What (C6) leaves out of the pressure at each node point (n, NQ), for diagnosis only
+    (scripts/consistent_fields.py; the kernel never uses it): the inter-ray force's share of
+    the ray's radial momentum balance (docs/theory.md, "Pressure (C6)"),
+
+        dp(r) = int_r1^r (1 / sin theta) d/dtheta [sin theta tau] dr' / r' - w(r) G,   w = (1/r1 - 1/r) / K,
+
+    from the half nodes' tau (n, NQ; the last row unused) and the points' radii rq of a state
+    (ConsState), with the kernel's fluxes F_{j+1/2} = (cos theta_j - cos theta_{j+1}) / dtheta_j
+    T_j and the point's own half cell in the partial integral; G is the partial integral's
+    total, so that dp(r2) = 0. at: "radius", the theta-derivative at the point's radius (tau of
+    the half nodes interpolated there, linearly in log r, as the continuum's balance has it), or
+    "label", at the point's label (its q-th point on the neighbouring half nodes; then G is the
+    kernel's (C5), which also holds the change of the rays' length with theta). The two agree
+    where the rays are equally long. rays: the RaySet of the run (dc)."""
+    if at not in ("radius", "label"):
+        raise ValueError(f"at = {at!r}: it must be 'radius' or 'label'")
+    n, nq = rq.shape
+    r1_3 = rq[:, 0] ** 3 - cr.rinit3[:, 0] + cr.r1_0_3          # r^3 - r1^3 is kept (incompressible)
+    r1 = np.cbrt(r1_3)
+    r2 = np.cbrt(r1_3 + 3.0 * cr.W.sum(axis=1))                 # sum W = M / 3
+    dm = 0.5 * (r1_3[:-1] + r1_3[1:] - cr.r1_0_3[:-1] - cr.r1_0_3[1:])
+    r3h = 0.5 * (cr.rinit3[:-1] + cr.rinit3[1:]) + dm[:, None]   # the half nodes' points, r^3
+    h = cr.half_geom[:-1, 0]
+    wr = cr.W / rq ** 3                                         # int dr / r over each node point's cell
+    if at == "label":
+        f = h[:, None] * cr.Wh[:-1] * tau[:-1] / r3h                 # (n - 1, nq): F_{j+1/2} by point
+        g = np.zeros((n + 1, nq))
+        g[1:n] = f
+        flux = g[1:] - g[:-1]                                   # (F_{i+1/2} - F_{i-1/2}) by point
+    else:
+        lr = np.log(rq)
+        lh = np.log(r3h) / 3.0
+        flux = np.zeros((n, nq))
+        for j in range(n - 1):                                  # tau of half node j at the radii of rays j and j + 1
+            for i, sign in ((j, 1.0), (j + 1, -1.0)):
+                flux[i] += sign * h[j] * np.interp(lr[i], lh[j], tau[j]) * wr[i]
+    Gp = (np.cumsum(flux, axis=1) - 0.5 * flux) / rays.dc[:, None]
+    G = flux.sum(axis=1) / rays.dc
+    w = (1.0 / r1[:, None] - 1.0 / rq) / (1.0 / r1 - 1.0 / r2)[:, None]
+    return Gp - w * G[:, None]

@@ -1,0 +1,177 @@
+"""The consistent variant's stresses along its rays against the continuum held to the same rays
+and cone (fem2d coarse, kinematics="radial", cone="scene"), point by point, at the same
+material points and times: where does the variant's over-strength at high friction come from
+(docs/validation.md, "Over the validity map")?
+
+For each case it runs the variant at 200 cells, keeping its state (the points' radii, sigma_n,
+tau and yield stress c + k p) at a few times, then fem2d at the same times, and reads fem2d's
+pressure and sqrt(J2) at the variant's material points (located by their initial position in
+the mesh's initial configuration X0). It also computes, from the variant's tau, the part of the
+radial momentum balance that (C6) leaves out of the pressure, the inter-ray force's share
+(`radial.consistent.inter_ray_pressure_share`, at the points' radius and at their label),
+without feeding it back.
+
+    python scripts/consistent_fields.py [--out docs/data/consistent-fields.json]
+"""
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from validity_map import key, scene_of  # noqa: E402
+
+# (base, H, k, times as fractions of the variant's end): a false camouflet, a sand case where
+# both eject, a Schooner false camouflet and Schooner's shipped scene
+CASES = [("sand-404", 0.1, 1.0), ("sand-404", 0.078, 1.0), ("sand-404", 0.078, 0.5),
+         ("schooner", 135.0, 0.45), ("schooner", 108.0, 0.6)]
+FRACTIONS = (0.2, 0.4, 0.6, 0.8)
+CELLS = 200
+
+
+def variant_snapshots(scene, fractions):
+    """The variant's state at `fractions` of its end time: one solve to learn the end, a second
+    in short chunks (the answer is the same to the bit, radial.solver) copying the state at the
+    first chunk end past each time."""
+    import radial
+    from radial import consistent, solver
+    from radial.kernel import F_T
+    first = radial.solve(scene, CELLS)
+    t_end = first.breakdown_time
+    targets = [f * t_end for f in fractions]
+    snaps, keep = [], {}
+    original, chunk = consistent.run_dome_consistent, solver.CHUNK_WORK
+
+    def watched(rays, cr, par, outs, state, cs, budget):
+        status = original(rays, cr, par, outs, state, cs, budget)
+        keep["cr"] = cr
+        t = float(state.fs[F_T])
+        while len(snaps) < len(targets) and t >= targets[len(snaps)]:
+            snaps.append(dict(t=t, rq=cs.rq.copy(), sn=cs.sn.copy(), tau=cs.tau.copy(), Yn=cs.Yn.copy()))
+        return status
+    consistent.run_dome_consistent, solver.CHUNK_WORK = watched, 1
+    try:
+        res = radial.solve(scene, CELLS)
+    finally:
+        consistent.run_dome_consistent, solver.CHUNK_WORK = original, chunk
+    assert res.breakdown_time == t_end and res.outcome == first.outcome
+    return res, keep["cr"], snaps
+
+
+def fem_at(frame, H, x0, z0):
+    """fem2d's pressure (P1, barycentric) and sqrt(J2) and yielding fraction (the element's
+    mean) at the material points whose initial position is (x0, z0); NaN outside the mesh."""
+    import matplotlib.tri as mtri
+    nv = frame["doflocs"].shape[1] - frame["ub_facet"].shape[1]
+    nd = frame["ub_nodal"]
+    X0 = frame["X0"]
+    tri = mtri.Triangulation(X0[nd[0]][:nv], X0[nd[1]][:nv], frame["t"].T)
+    p = mtri.LinearTriInterpolator(tri, frame["p"][:nv])(x0, z0).filled(np.nan)
+    e = tri.get_trifinder()(x0, z0)
+    inside = e >= 0
+    J = np.where(inside, frame["tau"][np.maximum(e, 0)], np.nan)
+    yl = np.where(inside, frame["yielding"][np.maximum(e, 0)], np.nan)
+    return p, J, yl
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="docs/data/consistent-fields.json")
+    ap.add_argument("--cases", default=None, help="indices into CASES, comma-separated (default all)")
+    ap.add_argument("--report", action="store_true", help="print the tables of --out without running")
+    a = ap.parse_args(argv)
+    if a.report:
+        for kk, d in json.load(open(a.out)).items():
+            report(kk, d)
+        return
+    import fem2d
+    from radial import consistent
+    from radial.rays import RaySet
+    cases = CASES if a.cases is None else [CASES[int(i)] for i in a.cases.split(",")]
+    out = json.load(open(a.out)) if os.path.exists(a.out) else {}
+    for base, H, k in cases:
+        kk = key(base, H, k)
+        scene = scene_of(base, H, k).replace(**{"model.variant": "consistent"})
+        c = scene.values["medium.cohesion"]
+        res, cr, snaps = variant_snapshots(scene, FRACTIONS)
+        rays = RaySet.build(scene, CELLS, "uniform")
+        times = [s["t"] for s in snaps]
+        t0 = time.perf_counter()
+        fr = fem2d.solve(scene_of(base, H, k), "coarse", kinematics="radial", cone="scene", progress=False,
+                         frame_times=times)
+        wall = time.perf_counter() - t0
+        th = rays.theta
+        r0 = np.cbrt(cr.rinit3)                        # the points' initial radii
+        x0 = (r0 * np.sin(th)[:, None]).ravel()
+        z0 = (-H + r0 * np.cos(th)[:, None]).ravel()
+        rows = []
+        for s in snaps:
+            f = min(fr.frames, key=lambda f: abs(f["time"] - s["t"]))
+            if abs(f["time"] - s["t"]) > 1e-9 * max(1.0, s["t"]):
+                print(f"{kk}: no fem2d frame at t = {s['t']:.4g} s (it ended at {fr.breakdown_time:.4g} s)")
+                continue
+            pf, Jf, yf = fem_at(f, H, x0, z0)
+            n, nq = s["sn"].shape
+            pv = ((s["Yn"] - c) / k).ravel()           # c + k p of the return (C7); k > 0 in every case
+            t2 = np.zeros((n, nq))
+            t2[0] = s["tau"][0] ** 2
+            t2[1:n - 1] = 0.5 * (s["tau"][:n - 2] ** 2 + s["tau"][1:n - 1] ** 2)
+            Jv = np.sqrt(0.5 * s["sn"] ** 2 + t2).ravel()
+            dp = consistent.inter_ray_pressure_share(rays, cr, s["rq"], s["tau"], "radius").ravel()
+            dpl = consistent.inter_ray_pressure_share(rays, cr, s["rq"], s["tau"], "label").ravel()
+            vol = cr.vol_n.ravel()
+            ang = np.repeat(th, nq)
+            for lo, hi in ((0.0, 30.0), (30.0, 60.0), (60.0, 85.0)):
+                m = (ang >= math.radians(lo)) & (ang < math.radians(hi)) & np.isfinite(pf)
+                if not m.any():
+                    continue
+                w = vol[m] / vol[m].sum()
+
+                def mean(x):
+                    return float(np.sum(w * x[m]))
+                rows.append(dict(t=s["t"], band=f"{lo:g}-{hi:g}", p_var=mean(pv), p_fem=mean(pf),
+                                 dp_share=mean(dp), dp_label=mean(dpl), J_var=mean(Jv), J_fem=mean(Jf),
+                                 Y_var=mean(c + k * np.maximum(pv, 0)), Y_fem=mean(c + k * np.maximum(pf, 0)),
+                                 yielding_fem=mean(yf)))
+            # the axis ray, point by point
+            rows.append(dict(t=s["t"], band="axis", r=s["rq"][0].tolist(), p_var=pv[:nq].tolist(),
+                             p_fem=pf[:nq].tolist(), dp_share=dp[:nq].tolist(), dp_label=dpl[:nq].tolist(),
+                             J_var=Jv[:nq].tolist(),
+                             J_fem=Jf[:nq].tolist()))
+        out[kk] = dict(variant=dict(outcome=res.outcome, crater_radius=res.crater_radius, end=res.breakdown_time),
+                       fem=dict(outcome=fr.outcome, crater_radius=fr.crater_radius, end=fr.breakdown_time,
+                                wall_time=wall), rows=rows)
+        with open(a.out + ".part", "w") as fh:
+            json.dump(out, fh, indent=1)
+        os.replace(a.out + ".part", a.out)
+        report(kk, out[kk])
+
+
+def report(kk, d):
+    v, f = d["variant"], d["fem"]
+    print(f"\n{kk}: variant {v['outcome']} at {v['end']:.4g} s (R+ {v['crater_radius']:.4g}); "
+          f"fem2d radial + cone {f['outcome']} at {f['end']:.4g} s (R+ {f['crater_radius']:.4g}), {f['wall_time']:.0f} s")
+    print("| t [s] | theta [deg] | p variant [Pa] | p fem2d [Pa] | p variant / p fem2d | the left-out share [Pa] | "
+          "(p variant + share) / p fem2d | the same, the share at the label | sqrt(J2): variant / fem2d | "
+          "fem2d yielding |\n|---|---|---|---|---|---|---|---|---|---|")
+    bands = {}
+    for r in d["rows"]:
+        if r["band"] == "axis":
+            continue
+        a, b = r["p_var"] / r["p_fem"], (r["p_var"] + r["dp_share"]) / r["p_fem"]
+        bands.setdefault(r["band"], []).append((abs(a - 1), abs(b - 1)))
+        print(f"| {r['t']:.4g} | {r['band']} | {r['p_var']:.4g} | {r['p_fem']:.4g} | {a:.2f} | {r['dp_share']:+.3g} | "
+              f"{b:.2f} | {(r['p_var'] + r['dp_label']) / r['p_fem']:.2f} | {r['J_var']:.4g} / {r['J_fem']:.4g} | "
+              f"{r['yielding_fem']:.2f} |")
+    for band, xs in bands.items():
+        x = np.array(xs)
+        print(f"theta {band} deg: mean |p / p_fem2d - 1| {x[:, 0].mean():.0%} as the variant has it, "
+              f"{x[:, 1].mean():.0%} with the left-out share added ({len(xs)} times)")
+
+
+if __name__ == "__main__":
+    main()
