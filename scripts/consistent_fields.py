@@ -12,6 +12,7 @@ radial momentum balance that (C6) leaves out of the pressure, the inter-ray forc
 without feeding it back.
 
     python scripts/consistent_fields.py [--out docs/data/consistent-fields.json]
+    python scripts/consistent_fields.py --match rise --out docs/data/consistent-fields-rise.json
 """
 import argparse
 import json
@@ -40,7 +41,7 @@ def variant_snapshots(scene, fractions):
     import radial
     from radial import consistent, solver
     from radial.kernel import F_T
-    first = radial.solve(scene, CELLS)
+    first = radial.solve(scene, CELLS, history=True)
     t_end = first.breakdown_time
     targets = [f * t_end for f in fractions]
     snaps, keep = [], {}
@@ -59,7 +60,23 @@ def variant_snapshots(scene, fractions):
     finally:
         consistent.run_dome_consistent, solver.CHUNK_WORK = original, chunk
     assert res.breakdown_time == t_end and res.outcome == first.outcome
+    h = first.history
+    for snap in snaps:
+        snap["rise"] = float(np.interp(snap["t"], h["time"], h["apex_rise"]))
     return res, keep["cr"], snaps
+
+
+def first_time_at(times, rises, rise):
+    """The first time at which a rising history reaches `rise` (linear between steps), or None."""
+    times, rises = np.asarray(times), np.asarray(rises)
+    above = np.nonzero(rises >= rise)[0]
+    if above.size == 0:
+        return None
+    k = int(above[0])
+    if k == 0:
+        return float(times[0])
+    f = (rise - rises[k - 1]) / (rises[k] - rises[k - 1])
+    return float(times[k - 1] + f * (times[k] - times[k - 1]))
 
 
 def fem_at(frame, H, x0, z0):
@@ -83,6 +100,8 @@ def main(argv=None):
     ap.add_argument("--out", default="docs/data/consistent-fields.json")
     ap.add_argument("--cases", default=None, help="indices into CASES, comma-separated (default all)")
     ap.add_argument("--report", action="store_true", help="print the tables of --out without running")
+    ap.add_argument("--match", choices=("time", "rise"), default="time",
+                    help="compare at the same time (default) or at the same apex rise (fem2d run twice)")
     a = ap.parse_args(argv)
     if a.report:
         for kk, d in json.load(open(a.out)).items():
@@ -99,20 +118,27 @@ def main(argv=None):
         c = scene.values["medium.cohesion"]
         res, cr, snaps = variant_snapshots(scene, FRACTIONS)
         rays = RaySet.build(scene, CELLS, "uniform")
-        times = [s["t"] for s in snaps]
         t0 = time.perf_counter()
+        if a.match == "rise":                          # fem2d's times at the variant's apex rises
+            f0 = fem2d.solve(scene_of(base, H, k), "coarse", kinematics="radial", cone="scene", progress=False)
+            for s in snaps:
+                s["t_fem"] = first_time_at(f0.history["time"], f0.history["apex_rise"], s["rise"])
+            snaps = [s for s in snaps if s["t_fem"] is not None]
+        else:
+            for s in snaps:
+                s["t_fem"] = s["t"]
         fr = fem2d.solve(scene_of(base, H, k), "coarse", kinematics="radial", cone="scene", progress=False,
-                         frame_times=times)
+                         frame_times=[s["t_fem"] for s in snaps])
         wall = time.perf_counter() - t0
         th = rays.theta
         r0 = np.cbrt(cr.rinit3)                        # the points' initial radii
-        x0 = (r0 * np.sin(th)[:, None]).ravel()
+        x0 = np.maximum((r0 * np.sin(th)[:, None]).ravel(), 1e-7 * H)   # the axis points just inside the mesh
         z0 = (-H + r0 * np.cos(th)[:, None]).ravel()
         rows = []
         for s in snaps:
-            f = min(fr.frames, key=lambda f: abs(f["time"] - s["t"]))
-            if abs(f["time"] - s["t"]) > 1e-9 * max(1.0, s["t"]):
-                print(f"{kk}: no fem2d frame at t = {s['t']:.4g} s (it ended at {fr.breakdown_time:.4g} s)")
+            f = min(fr.frames, key=lambda f: abs(f["time"] - s["t_fem"])) if fr.frames else None
+            if f is None or abs(f["time"] - s["t_fem"]) > 1e-9 * max(1.0, s["t_fem"]):
+                print(f"{kk}: no fem2d frame at t = {s['t_fem']:.4g} s (it ended at {fr.breakdown_time:.4g} s)")
                 continue
             pf, Jf, yf = fem_at(f, H, x0, z0)
             n, nq = s["sn"].shape
@@ -133,10 +159,16 @@ def main(argv=None):
 
                 def mean(x):
                     return float(np.sum(w * x[m]))
-                rows.append(dict(t=s["t"], band=f"{lo:g}-{hi:g}", p_var=mean(pv), p_fem=mean(pf),
+                rows.append(dict(t=s["t"], t_fem=s["t_fem"], rise=s["rise"], band=f"{lo:g}-{hi:g}",
+                                 p_var=mean(pv), p_fem=mean(pf),
                                  dp_share=mean(dp), dp_label=mean(dpl), J_var=mean(Jv), J_fem=mean(Jf),
                                  Y_var=mean(c + k * np.maximum(pv, 0)), Y_fem=mean(c + k * np.maximum(pf, 0)),
                                  yielding_fem=mean(yf)))
+            # the innermost point of some rays near the axis: where the excess of p forms
+            pick = [i for i in (0, 2, 4, 6, 8, 10, 12, 16, 20, 30, 45, 60) if i < n - 1]
+            rows.append(dict(t=s["t"], band="inner points", ray=pick, theta_deg=np.degrees(th[pick]).tolist(),
+                             p_var=pv.reshape(n, nq)[pick, 0].tolist(), p_fem=pf.reshape(n, nq)[pick, 0].tolist(),
+                             sigma_n=s["sn"][pick, 0].tolist(), tau=s["tau"][pick, 0].tolist()))
             # the axis ray, point by point
             rows.append(dict(t=s["t"], band="axis", r=s["rq"][0].tolist(), p_var=pv[:nq].tolist(),
                              p_fem=pf[:nq].tolist(), dp_share=dp[:nq].tolist(), dp_label=dpl[:nq].tolist(),
@@ -155,18 +187,25 @@ def report(kk, d):
     v, f = d["variant"], d["fem"]
     print(f"\n{kk}: variant {v['outcome']} at {v['end']:.4g} s (R+ {v['crater_radius']:.4g}); "
           f"fem2d radial + cone {f['outcome']} at {f['end']:.4g} s (R+ {f['crater_radius']:.4g}), {f['wall_time']:.0f} s")
-    print("| t [s] | theta [deg] | p variant [Pa] | p fem2d [Pa] | p variant / p fem2d | the left-out share [Pa] | "
+    print("| t [s] (variant / fem2d at the same apex rise) | theta [deg] | p variant [Pa] | p fem2d [Pa] | p variant / p fem2d | the left-out share [Pa] | "
           "(p variant + share) / p fem2d | the same, the share at the label | sqrt(J2): variant / fem2d | "
           "fem2d yielding |\n|---|---|---|---|---|---|---|---|---|---|")
     bands = {}
     for r in d["rows"]:
-        if r["band"] == "axis":
+        if r["band"] in ("axis", "inner points"):
             continue
         a, b = r["p_var"] / r["p_fem"], (r["p_var"] + r["dp_share"]) / r["p_fem"]
         bands.setdefault(r["band"], []).append((abs(a - 1), abs(b - 1)))
-        print(f"| {r['t']:.4g} | {r['band']} | {r['p_var']:.4g} | {r['p_fem']:.4g} | {a:.2f} | {r['dp_share']:+.3g} | "
+        when = f"{r['t']:.4g}" if r.get("t_fem", r["t"]) == r["t"] else \
+            f"{r['t']:.4g} / {r['t_fem']:.4g} (rise {r['rise']:.3g} m)"
+        print(f"| {when} | {r['band']} | {r['p_var']:.4g} | {r['p_fem']:.4g} | {a:.2f} | {r['dp_share']:+.3g} | "
               f"{b:.2f} | {(r['p_var'] + r['dp_label']) / r['p_fem']:.2f} | {r['J_var']:.4g} / {r['J_fem']:.4g} | "
               f"{r['yielding_fem']:.2f} |")
+    for r in d["rows"]:
+        if r["band"] == "inner points":
+            print(f"t = {r['t']:.4g} s, the innermost point of rays " + ", ".join(
+                f"{th:.1f} deg: p {pv:.3g} / {pf:.3g} Pa (variant / fem2d), sigma_n {sn:.3g}, tau {ta:.3g}"
+                for th, pv, pf, sn, ta in zip(r["theta_deg"], r["p_var"], r["p_fem"], r["sigma_n"], r["tau"])))
     for band, xs in bands.items():
         x = np.array(xs)
         print(f"theta {band} deg: mean |p / p_fem2d - 1| {x[:, 0].mean():.0%} as the variant has it, "

@@ -1,0 +1,114 @@
+"""The consistent variant with a radial return of its normal mode, a study in a patched copy of
+the package (the shipped kernel is unchanged). docs/validation.md, "The pressure along the rays,
+point by point", says why.
+
+As shipped, `normal_return` finds sigma_n with the partners' tau held at their elastic trial. Where
+that trial alone is beyond the yield stress it gives sigma_n = 0 and the full yield stress, and
+sigma_n stays there: the shear keeps the whole capacity, and the point pressure (C6) loses the
+normal deviator's share. The radial return scales the whole trial deviator by one factor,
+sigma_n = b s_trial with b = y / sqrt(s_trial^2 / 2 + tau_trial^2) and y = Y0 - a sigma_n (the
+point's own share of the pressure, as shipped): sigma_n = Y0 s_trial / (J + a s_trial). The half
+nodes' shear return is a radial return already.
+
+    python scripts/consistent_return.py            # 5 cases at cfl 0.75 and 0.3, then the validity map
+"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CALL = "s, y = normal_return(st, t2, c + k * p, k * (a_loc + 0.5 * SQRT6 * wq))"
+RADIAL = "s, y = _radial_normal_return(st, t2, c + k * p, k * (a_loc + 0.5 * SQRT6 * wq))"
+ANCHOR = '@njit(cache=True, fastmath=FAST, error_model="numpy")\ndef _stresses('
+FUNCTION = '''@njit(cache=True, fastmath=FAST, error_model="numpy")
+def _radial_normal_return(st, t2, Y0, a):
+    J = math.sqrt(0.5 * st * st + t2)
+    y = Y0 - a * st
+    if y > 0.0 and J <= y:
+        return st, y
+    den = J + a * st
+    if Y0 <= 0.0 or den <= 0.0:
+        return 0.0, 0.0
+    s = Y0 * st / den
+    y = Y0 - a * s
+    return s, (y if y > 0.0 else 0.0)
+
+
+'''
+CASES = (("sand-404", 0.1, 1.0), ("sand-404", 0.078, 1.0), ("sand-404", 0.078, 0.5), ("schooner", 135.0, 0.45),
+         ("schooner", 108.0, 0.6))
+RUN = """
+import json, sys
+sys.path.insert(0, %r)
+import radial
+from validity_map import key, scene_of, variants
+cases = %r or list(variants())
+out = {}
+for cfl in %r:
+    for base, H, k in cases:
+        r = radial.solve(scene_of(base, H, k).replace(**{"model.variant": "consistent"}), 200, cfl=cfl)
+        out[f"{key(base, H, k)}|{cfl:g}"] = [r.outcome, r.crater_radius, r.breakdown_time]
+print(json.dumps(out))
+"""
+
+
+def run(patched, cases, cfls):
+    with tempfile.TemporaryDirectory() as tmp:
+        shutil.copytree(ROOT / "radial", Path(tmp) / "radial", ignore=shutil.ignore_patterns("__pycache__"))
+        if patched:
+            f = Path(tmp) / "radial" / "consistent.py"
+            text = f.read_text()
+            assert text.count(CALL) == 1 and text.count(ANCHOR) == 1
+            f.write_text(text.replace(CALL, RADIAL).replace(ANCHOR, FUNCTION + ANCHOR))
+        env = {**os.environ, "PYTHONPATH": tmp, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache")}
+        r = subprocess.run([sys.executable, "-c", RUN % (str(ROOT / "scripts"), cases, cfls)], cwd=tmp, env=env,
+                           capture_output=True, text=True, check=True)
+        return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def word(v):
+    return f"{v[1]:.4g} m" if v[0] == "ejection" else f"{v[0]} at {v[2]:.3g} s"
+
+
+def main():
+    split = json.load(open(ROOT / "docs" / "data" / "consistent-split.json"))
+    full = json.load(open(ROOT / "docs" / "data" / "validity-map.json"))["fem2d"]
+    print("| the normal return | cfl | " + " | ".join(f"{b} H {H:g}, k {k:g}" for b, H, k in CASES) + " |")
+    print("|---|---|" + "---|" * len(CASES))
+    for label, patched in (("as shipped (the partner's trial held)", False), ("radial (one factor)", True)):
+        res = run(patched, list(CASES), (0.75, 0.3))
+        for cfl in (0.75, 0.3):
+            print(f"| {label} | {cfl:g} | " + " | ".join(word(res[f"{b}|{H:g}|{k:g}|{cfl:g}"]) for b, H, k in CASES) + " |")
+    print("| fem2d, radial kinematics + cone (docs/data/consistent-split.json) | | " + " | ".join(
+        word([split[f"{b}|{H:g}|{k:g}"]["outcome"], split[f"{b}|{H:g}|{k:g}"].get("crater_radius", 0),
+              split[f"{b}|{H:g}|{k:g}"].get("breakdown_time", 0)]) for b, H, k in CASES) + " |")
+    print()
+    import numpy as np
+    for label, patched in (("as shipped", False), ("radial return", True)):
+        res = run(patched, None, (0.75,))
+        for ref_name, ref in (("the continuum on the same rays", split), ("the full reference", full)):
+            for base in ("sand-404", "schooner", None):
+                errs, false_cam, false_ej = [], 0, 0
+                for kk, v in res.items():
+                    b = kk.split("|")[0]
+                    if base not in (None, b):
+                        continue
+                    r = ref.get(kk.rsplit("|", 1)[0], {})
+                    if r.get("outcome") == "ejection" and v[0] == "ejection":
+                        errs.append(v[1] / r["crater_radius"] - 1)
+                    elif r.get("outcome") == "ejection":
+                        false_cam += 1
+                    elif v[0] == "ejection" and r.get("outcome") == "camouflet":
+                        false_ej += 1
+                e = np.array(errs)
+                print(f"{label} against {ref_name}, {base or 'all'}: n {e.size}, mean {e.mean():+.1%}, "
+                      f"mean |.| {np.abs(e).mean():.1%}, range {e.min():+.1%} to {e.max():+.1%}; "
+                      f"camouflet where it ejects: {false_cam}; ejects where it is a camouflet: {false_ej}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
