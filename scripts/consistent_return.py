@@ -8,7 +8,8 @@ sigma_n stays there: the shear keeps the whole capacity, and the point pressure 
 normal deviator's share. The radial return scales the whole trial deviator by one factor,
 sigma_n = b s_trial with b = y / sqrt(s_trial^2 / 2 + tau_trial^2) and y = Y0 - a sigma_n (the
 point's own share of the pressure, as shipped): sigma_n = Y0 s_trial / (J + a s_trial). The half
-nodes' shear return is a radial return already.
+nodes' shear return is a radial return already; a third form scales it by the mean of its two
+nodes' factors instead, so that both modes at a point share one factor.
 
     python scripts/consistent_return.py            # 5 cases at cfl 0.75 and 0.3, then the validity map
 """
@@ -39,6 +40,18 @@ def _radial_normal_return(st, t2, Y0, a):
 
 
 '''
+# the co-located form: the half nodes' tau scaled by the mean of the two nodes' factors b
+# (one factor at a point) instead of by its own return
+CO = [('ConsState = namedtuple("ConsState", "P rq sn tau snt taut Yn")',
+       'ConsState = namedtuple("ConsState", "P rq sn tau snt taut Yn bn")'),
+      (RADIAL, RADIAL + """
+                J0 = math.sqrt(0.5 * st * st + t2)
+                cs.bn[i, q] = (s / st) if st != 0.0 else (y / J0 if J0 > y else 1.0)"""),
+      ("""                cs.Yn[i, q] = y if y > 0.0 else 0.0
+""", """                cs.Yn[i, q] = y if y > 0.0 else 0.0
+                cs.bn[i, q] = 1.0
+"""),
+      ("            b = yield_scale(math.sqrt(s2), tt, Y)", "            b = 0.5 * (cs.bn[j, q] + cs.bn[j + 1, q])")]
 CASES = (("sand-404", 0.1, 1.0), ("sand-404", 0.078, 1.0), ("sand-404", 0.078, 0.5), ("schooner", 135.0, 0.45),
          ("schooner", 108.0, 0.6))
 RUN = """
@@ -63,7 +76,12 @@ def run(patched, cases, cfls):
             f = Path(tmp) / "radial" / "consistent.py"
             text = f.read_text()
             assert text.count(CALL) == 1 and text.count(ANCHOR) == 1
-            f.write_text(text.replace(CALL, RADIAL).replace(ANCHOR, FUNCTION + ANCHOR))
+            text = text.replace(CALL, RADIAL).replace(ANCHOR, FUNCTION + ANCHOR)
+            if patched == "co-located":
+                for old, new in CO:
+                    assert text.count(old) == 1, old
+                    text = text.replace(old, new)
+            f.write_text(text)
         env = {**os.environ, "PYTHONPATH": tmp, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache")}
         r = subprocess.run([sys.executable, "-c", RUN % (str(ROOT / "scripts"), cases, cfls)], cwd=tmp, env=env,
                            capture_output=True, text=True, check=True)
@@ -79,7 +97,8 @@ def main():
     full = json.load(open(ROOT / "docs" / "data" / "validity-map.json"))["fem2d"]
     print("| the normal return | cfl | " + " | ".join(f"{b} H {H:g}, k {k:g}" for b, H, k in CASES) + " |")
     print("|---|---|" + "---|" * len(CASES))
-    for label, patched in (("as shipped (the partner's trial held)", False), ("radial (one factor)", True)):
+    for label, patched in (("as shipped (the partner's trial held)", False), ("radial (one factor)", True),
+                           ("radial, the shear scaled by the nodes' factor", "co-located")):
         res = run(patched, list(CASES), (0.75, 0.3))
         for cfl in (0.75, 0.3):
             print(f"| {label} | {cfl:g} | " + " | ".join(word(res[f"{b}|{H:g}|{k:g}|{cfl:g}"]) for b, H, k in CASES) + " |")
