@@ -9,7 +9,8 @@ normal deviator's share. The radial return scales the whole trial deviator by on
 sigma_n = b s_trial with b = y / sqrt(s_trial^2 / 2 + tau_trial^2) and y = Y0 - a sigma_n (the
 point's own share of the pressure, as shipped): sigma_n = Y0 s_trial / (J + a s_trial). The half
 nodes' shear return is a radial return already; a third form scales it by the mean of its two
-nodes' factors instead, so that both modes at a point share one factor.
+nodes' factors instead, so that both modes at a point share one factor; a fourth leaves the
+point's own share of the pressure out of the radial return (a = 0), to see how much it weighs.
 
     python scripts/consistent_return.py            # 5 cases at cfl 0.75 and 0.3, then the validity map
 """
@@ -77,6 +78,8 @@ def run(patched, cases, cfls):
             text = f.read_text()
             assert text.count(CALL) == 1 and text.count(ANCHOR) == 1
             text = text.replace(CALL, RADIAL).replace(ANCHOR, FUNCTION + ANCHOR)
+            if patched == "no own share":
+                text = text.replace(RADIAL, RADIAL.replace("k * (a_loc + 0.5 * SQRT6 * wq))", "0.0)"))
             if patched == "co-located":
                 for old, new in CO:
                     assert text.count(old) == 1, old
@@ -98,7 +101,8 @@ def main():
     print("| the normal return | cfl | " + " | ".join(f"{b} H {H:g}, k {k:g}" for b, H, k in CASES) + " |")
     print("|---|---|" + "---|" * len(CASES))
     for label, patched in (("as shipped (the partner's trial held)", False), ("radial (one factor)", True),
-                           ("radial, the shear scaled by the nodes' factor", "co-located")):
+                           ("radial, the shear scaled by the nodes' factor", "co-located"),
+                           ("radial, without the point's own share of the pressure (a = 0)", "no own share")):
         res = run(patched, list(CASES), (0.75, 0.3))
         for cfl in (0.75, 0.3):
             print(f"| {label} | {cfl:g} | " + " | ".join(word(res[f"{b}|{H:g}|{k:g}|{cfl:g}"]) for b, H, k in CASES) + " |")
