@@ -13,6 +13,8 @@ nodes' factors instead, so that both modes at a point share one factor; a fourth
 point's own share of the pressure out of the radial return (a = 0), to see how much it weighs.
 
     python scripts/consistent_return.py            # 5 cases at cfl 0.75 and 0.3, then the validity map
+    python scripts/consistent_return.py --fields   # the sand cases point by point under the radial return (5 min;
+                                                   # docs/data/consistent-fields-radial-return.json)
 """
 import json
 import os
@@ -70,6 +72,46 @@ print(json.dumps(out))
 """
 
 
+HISTORIES = """
+import json, sys
+import numpy as np
+sys.path.insert(1, %r)
+import fem2d, radial
+from validity_map import key, scene_of
+fields = json.load(open(%r))
+print("| case | apex rise [m] | t: variant / fem2d [s] | cavity volume: variant / fem2d [m^3] | "
+      "gas pressure: variant / fem2d [Pa] | p within 30 deg: variant / fem2d [Pa] |")
+print("|---|---|---|---|---|---|")
+for base, H, k in %r:
+    hv = radial.solve(scene_of(base, H, k).replace(**{"model.variant": "consistent"}), 200, history=True).history
+    hf = fem2d.solve(scene_of(base, H, k), "coarse", kinematics="radial", cone="scene", progress=False).history
+    for r in fields[key(base, H, k)]["rows"]:
+        if r["band"] != "0-30":
+            continue
+        tv, tf = r["t"], r["t_fem"]
+        v = [float(np.interp(tv, hv["time"], hv[c])) for c in ("cavity_volume", "cavity_pressure")]
+        f = [float(np.interp(tf, hf["time"], hf[c])) for c in ("cavity_volume", "cavity_pressure")]
+        print(f"| {base} H {H:g}, k {k:g} | {r['rise']:.3g} | {tv:.4g} / {tf:.4g} | {v[0]:.3g} / {f[0]:.3g} | "
+              f"{v[1]:.3g} / {f[1]:.3g} | {r['p_var']:.4g} / {r['p_fem']:.4g} |", flush=True)
+"""
+
+
+def fields(cases=(0, 1, 2), out=ROOT / "docs" / "data" / "consistent-fields-radial-return.json"):
+    """consistent_fields.py --match rise in the patched copy (the radial return), then the cavity's
+    volume and gas pressure of both models at the matched rises."""
+    with tempfile.TemporaryDirectory() as tmp:
+        shutil.copytree(ROOT / "radial", Path(tmp) / "radial", ignore=shutil.ignore_patterns("__pycache__"))
+        f = Path(tmp) / "radial" / "consistent.py"
+        text = f.read_text()
+        f.write_text(text.replace(CALL, RADIAL).replace(ANCHOR, FUNCTION + ANCHOR))
+        env = {**os.environ, "PYTHONPATH": tmp, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache")}
+        subprocess.run([sys.executable, str(ROOT / "scripts" / "consistent_fields.py"), "--match", "rise", "--cases",
+                        ",".join(map(str, cases)), "--out", str(out)], cwd=tmp, env=env, check=True)
+        picked = [CASES[i] for i in cases]
+        subprocess.run([sys.executable, "-c", HISTORIES % (str(ROOT / "scripts"), str(out), picked)], cwd=tmp, env=env,
+                       check=True)
+
+
 def run(patched, cases, cfls):
     with tempfile.TemporaryDirectory() as tmp:
         shutil.copytree(ROOT / "radial", Path(tmp) / "radial", ignore=shutil.ignore_patterns("__pycache__"))
@@ -96,6 +138,8 @@ def word(v):
 
 
 def main():
+    if "--fields" in sys.argv[1:]:
+        return fields()
     split = json.load(open(ROOT / "docs" / "data" / "consistent-split.json"))
     full = json.load(open(ROOT / "docs" / "data" / "validity-map.json"))["fem2d"]
     print("| the normal return | cfl | " + " | ".join(f"{b} H {H:g}, k {k:g}" for b, H, k in CASES) + " |")
