@@ -9,7 +9,8 @@ pressure and sqrt(J2) at the variant's material points (located by their initial
 the mesh's initial configuration X0). It also computes, from the variant's tau, the part of the
 radial momentum balance that (C6) leaves out of the pressure, the inter-ray force's share
 (`radial.consistent.inter_ray_pressure_share`, at the points' radius and at their label),
-without feeding it back.
+without feeding it back; and each ray's flux Q in both (the variant's P / (rho K), fem2d's v_r r^2).
+(docs/data/consistent-fields.json and -rise.json were written before the flux rows were added.)
 
     python scripts/consistent_fields.py [--out docs/data/consistent-fields.json]
     python scripts/consistent_fields.py --match rise --out docs/data/consistent-fields-rise.json
@@ -52,7 +53,7 @@ def variant_snapshots(scene, fractions):
         keep["cr"] = cr
         t = float(state.fs[F_T])
         while len(snaps) < len(targets) and t >= targets[len(snaps)]:
-            snaps.append(dict(t=t, rq=cs.rq.copy(), sn=cs.sn.copy(), tau=cs.tau.copy(), Yn=cs.Yn.copy()))
+            snaps.append(dict(t=t, rq=cs.rq.copy(), sn=cs.sn.copy(), tau=cs.tau.copy(), Yn=cs.Yn.copy(), P=cs.P.copy()))
         return status
     consistent.run_dome_consistent, solver.CHUNK_WORK = watched, 1
     try:
@@ -93,6 +94,22 @@ def fem_at(frame, H, x0, z0):
     J = np.where(inside, frame["tau"][np.maximum(e, 0)], np.nan)
     yl = np.where(inside, frame["yielding"][np.maximum(e, 0)], np.nan)
     return p, J, yl
+
+
+def fem_flux_at(frame, H, x0, z0):
+    """fem2d's flux v_r r^2 about the charge centre at the material points whose initial position
+    is (x0, z0) (the vertices' velocity and position, linear in each triangle; NaN outside)."""
+    import matplotlib.tri as mtri
+    nv = frame["doflocs"].shape[1] - frame["ub_facet"].shape[1]
+    nd = frame["ub_nodal"]
+    X0, v = frame["X0"], frame["v"]
+    tri = mtri.Triangulation(X0[nd[0]][:nv], X0[nd[1]][:nv], frame["t"].T)
+
+    def at(values):
+        return mtri.LinearTriInterpolator(tri, values)(x0, z0).filled(np.nan)
+    x, z = at(frame["doflocs"][0, :nv]), at(frame["doflocs"][1, :nv]) + H
+    r = np.hypot(x, z)
+    return (at(v[nd[0]][:nv]) * x + at(v[nd[1]][:nv]) * z) * r
 
 
 def main(argv=None):
@@ -164,6 +181,15 @@ def main(argv=None):
                                  dp_share=mean(dp), dp_label=mean(dpl), J_var=mean(Jv), J_fem=mean(Jf),
                                  Y_var=mean(c + k * np.maximum(pv, 0)), Y_fem=mean(c + k * np.maximum(pf, 0)),
                                  yielding_fem=mean(yf)))
+            # the flux Q of each ray: the variant's P / (rho K) (C1), fem2d's v_r r^2 averaged over the ray's points
+            Qf = fem_flux_at(f, H, x0, z0).reshape(n, nq)
+            w_q = cr.vol_n / cr.vol_n.sum(axis=1, keepdims=True)
+            Q_fem = np.nansum(w_q * Qf, axis=1) / np.maximum(np.sum(w_q * np.isfinite(Qf), axis=1), 1e-300)
+            r1_3 = s["rq"][:, 0] ** 3 - cr.rinit3[:, 0] + cr.r1_0_3
+            K = 1.0 / np.cbrt(r1_3) - 1.0 / np.cbrt(r1_3 + 3.0 * cr.W.sum(axis=1))
+            Q_var = s["P"] / (rays.rho * K)
+            rows.append(dict(t=s["t"], band="flux", theta_deg=np.degrees(th).tolist(), Q_var=Q_var.tolist(),
+                             Q_fem=Q_fem.tolist(), dc=rays.dc.tolist()))
             # the innermost point of some rays near the axis: where the excess of p forms
             pick = [i for i in (0, 2, 4, 6, 8, 10, 12, 16, 20, 30, 45, 60) if i < n - 1]
             rows.append(dict(t=s["t"], band="inner points", ray=pick, theta_deg=np.degrees(th[pick]).tolist(),
@@ -192,7 +218,7 @@ def report(kk, d):
           "fem2d yielding |\n|---|---|---|---|---|---|---|---|---|---|")
     bands = {}
     for r in d["rows"]:
-        if r["band"] in ("axis", "inner points"):
+        if r["band"] in ("axis", "inner points", "flux"):
             continue
         a, b = r["p_var"] / r["p_fem"], (r["p_var"] + r["dp_share"]) / r["p_fem"]
         bands.setdefault(r["band"], []).append((abs(a - 1), abs(b - 1)))
@@ -206,6 +232,15 @@ def report(kk, d):
             print(f"t = {r['t']:.4g} s, the innermost point of rays " + ", ".join(
                 f"{th:.1f} deg: p {pv:.3g} / {pf:.3g} Pa (variant / fem2d), sigma_n {sn:.3g}, tau {ta:.3g}"
                 for th, pv, pf, sn, ta in zip(r["theta_deg"], r["p_var"], r["p_fem"], r["sigma_n"], r["tau"])))
+    for r in d["rows"]:
+        if r["band"] == "flux":
+            th, qv, qf, dc = (np.array(r[k]) for k in ("theta_deg", "Q_var", "Q_fem", "dc"))
+            ok = np.isfinite(qf)
+            total = np.sum((qv * dc)[ok]) / np.sum((qf * dc)[ok])
+            picks = [int(np.argmin(abs(th - a))) for a in (0, 15, 30, 45, 60, 75)]
+            print(f"t = {r['t']:.4g} s, the flux: in all, variant / fem2d {total:.2f}; Q / Q on the axis, "
+                  "variant / fem2d: " + ", ".join(f"{th[i]:.0f} deg {qv[i] / qv[0]:.2f} / {qf[i] / qf[0]:.2f}"
+                                                   for i in picks))
     for band, xs in bands.items():
         x = np.array(xs)
         print(f"theta {band} deg: mean |p / p_fem2d - 1| {x[:, 0].mean():.0%} as the variant has it, "
