@@ -38,7 +38,7 @@ from .kernel import (FAILED, FAST, FLOOR, F_FLOOR, H_DT, I_PARITY, I_STARTED, RU
                      _interp_state, _load, _outputs_and_end, _save_and_end, _store_start,
                      _thin_history)
 
-__all__ = ["ConsRays", "ConsState", "NQ", "inter_ray_pressure_share", "run_dome_consistent"]
+__all__ = ["ConsRays", "ConsState", "NQ", "inter_ray_fluxes", "inter_ray_pressure_share", "run_dome_consistent"]
 
 # points along each ray (verified by benchmarks/consistent_points.py: R+ moves < 0.5% from 8 to 32)
 NQ = 8
@@ -441,12 +441,24 @@ def inter_ray_pressure_share(rays, cr, rq, tau, at="radius"):
     "label", at the point's label (its q-th point on the neighbouring half nodes; then G is the
     kernel's (C5), which also holds the change of the rays' length with theta). The two agree
     where the rays are equally long. rays: the RaySet of the run (dc)."""
-    if at not in ("radius", "label"):
-        raise ValueError(f"at = {at!r}: it must be 'radius' or 'label'")
-    n, nq = rq.shape
+    flux = inter_ray_fluxes(cr, rq, tau, at)
     r1_3 = rq[:, 0] ** 3 - cr.rinit3[:, 0] + cr.r1_0_3          # r^3 - r1^3 is kept (incompressible)
     r1 = np.cbrt(r1_3)
     r2 = np.cbrt(r1_3 + 3.0 * cr.W.sum(axis=1))                 # sum W = M / 3
+    Gp = (np.cumsum(flux, axis=1) - 0.5 * flux) / rays.dc[:, None]
+    G = flux.sum(axis=1) / rays.dc
+    w = (1.0 / r1[:, None] - 1.0 / rq) / (1.0 / r1 - 1.0 / r2)[:, None]
+    return Gp - w * G[:, None]
+
+
+def inter_ray_fluxes(cr, rq, tau, at="radius"):
+    """(F_{i+1/2} - F_{i-1/2}) of (C5) point by point (n, NQ), for inter_ray_pressure_share: its
+    sum over a ray's points divided by dc_i is the ray's inter-ray force G_i (with at="label",
+    the kernel's own)."""
+    if at not in ("radius", "label"):
+        raise ValueError(f"at = {at!r}: it must be 'radius' or 'label'")
+    n, nq = rq.shape
+    r1_3 = rq[:, 0] ** 3 - cr.rinit3[:, 0] + cr.r1_0_3
     dm = 0.5 * (r1_3[:-1] + r1_3[1:] - cr.r1_0_3[:-1] - cr.r1_0_3[1:])
     r3h = 0.5 * (cr.rinit3[:-1] + cr.rinit3[1:]) + dm[:, None]   # the half nodes' points, r^3
     h = cr.half_geom[:-1, 0]
@@ -463,7 +475,4 @@ def inter_ray_pressure_share(rays, cr, rq, tau, at="radius"):
         for j in range(n - 1):                                  # tau of half node j at the radii of rays j and j + 1
             for i, sign in ((j, 1.0), (j + 1, -1.0)):
                 flux[i] += sign * h[j] * np.interp(lr[i], lh[j], tau[j]) * wr[i]
-    Gp = (np.cumsum(flux, axis=1) - 0.5 * flux) / rays.dc[:, None]
-    G = flux.sum(axis=1) / rays.dc
-    w = (1.0 / r1[:, None] - 1.0 / rq) / (1.0 / r1 - 1.0 / r2)[:, None]
-    return Gp - w * G[:, None]
+    return flux

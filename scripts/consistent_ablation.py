@@ -12,13 +12,12 @@ continuum held to its own rays (docs/validation.md, "Over the validity map"): wh
 stresses stops the dome.
 """
 import os
-import shutil
 import subprocess
 import sys
-import tempfile
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _study import patched_package, run  # noqa: E402
+
 CUTS = {
     "as it is": None,
     "no normal return (C7) (sigma_n = its trial)": (
@@ -60,14 +59,7 @@ print(best)
 
 
 def timed(cut, code=None):
-    with tempfile.TemporaryDirectory() as tmp:
-        shutil.copytree(ROOT / "radial", Path(tmp) / "radial", ignore=shutil.ignore_patterns("__pycache__"))
-        if cut:
-            f = Path(tmp) / "radial" / "consistent.py"
-            text = f.read_text()
-            assert text.count(cut[0]) == 1, cut[0]
-            f.write_text(text.replace(*cut))
-        env = {**os.environ, "PYTHONPATH": tmp, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache")}
+    with patched_package([cut] if cut else ()) as (tmp, env):
         out = subprocess.run([sys.executable, "-c", code or TIMER], cwd=tmp, env=env, capture_output=True, text=True,
                              check=True)
         return out.stdout.strip().splitlines() if code else float(out.stdout.split()[-1])
@@ -102,4 +94,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

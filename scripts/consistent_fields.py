@@ -16,15 +16,18 @@ without feeding it back; and each ray's flux Q in both (the variant's P / (rho K
     python scripts/consistent_fields.py --match rise --out docs/data/consistent-fields-rise.json
 """
 import argparse
+import contextlib
 import json
 import math
 import os
 import sys
+import tempfile
 import time
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _study import StudyInputError, indices, run  # noqa: E402
 from validity_map import key, scene_of  # noqa: E402
 
 # (base, H, k, times as fractions of the variant's end): a false camouflet, a sand case where
@@ -112,6 +115,49 @@ def fem_flux_at(frame, H, x0, z0):
     return (at(v[nd[0]][:nv]) * x + at(v[nd[1]][:nv]) * z) * r
 
 
+def load_out(path, must_exist=False):
+    """The results kept so far in --out: a JSON object of this script's cases (each with "rows"),
+    {} when there is no such file yet; anything else there is refused, never overwritten."""
+    if not os.path.exists(path):
+        if must_exist:
+            raise StudyInputError(f"--out {path}: there is no such file to report")
+        return {}
+    try:
+        with open(path) as fh:
+            d = json.load(fh)
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise StudyInputError(f"--out {path}: not a results file of this script ({e.__class__.__name__}); "
+                              "give a new path or one it wrote") from None
+    if not isinstance(d, dict) or not all(isinstance(v, dict) and "rows" in v for v in d.values()):
+        raise StudyInputError(f"--out {path}: not a results file of this script; give a new path or one it wrote")
+    return d
+
+
+def save_out(path, out, probe=False):
+    """Write the results whole (through a new temporary file beside it and a rename, so that an
+    interrupt leaves the last complete file); the temporary file is removed if the write fails.
+    probe: only see that a file can be made there, and write nothing."""
+    try:
+        fd, part = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), prefix=os.path.basename(path) + ".",
+                                    suffix=".part")
+    except OSError as e:
+        raise StudyInputError(f"--out {path}: it cannot be written there ({e.strerror})") from None
+    if probe:
+        os.close(fd)
+        os.remove(part)
+        return
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(out, fh, indent=1)
+        os.replace(part, path)
+    except BaseException as e:
+        with contextlib.suppress(OSError):
+            os.remove(part)
+        if isinstance(e, OSError):
+            raise StudyInputError(f"--out {path}: it cannot be written ({e.strerror})") from None
+        raise
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="docs/data/consistent-fields.json")
@@ -121,14 +167,15 @@ def main(argv=None):
                     help="compare at the same time (default) or at the same apex rise (fem2d run twice)")
     a = ap.parse_args(argv)
     if a.report:
-        for kk, d in json.load(open(a.out)).items():
+        for kk, d in load_out(a.out, must_exist=True).items():
             report(kk, d)
         return
     import fem2d
     from radial import consistent
     from radial.rays import RaySet
-    cases = CASES if a.cases is None else [CASES[int(i)] for i in a.cases.split(",")]
-    out = json.load(open(a.out)) if os.path.exists(a.out) else {}
+    cases = CASES if a.cases is None else [CASES[i] for i in indices(a.cases, len(CASES), "--cases")]
+    out = load_out(a.out)
+    save_out(a.out, out, probe=True)                  # can it be written? before minutes of runs
     for base, H, k in cases:
         kk = key(base, H, k)
         scene = scene_of(base, H, k).replace(**{"model.variant": "consistent"})
@@ -203,9 +250,7 @@ def main(argv=None):
         out[kk] = dict(variant=dict(outcome=res.outcome, crater_radius=res.crater_radius, end=res.breakdown_time),
                        fem=dict(outcome=fr.outcome, crater_radius=fr.crater_radius, end=fr.breakdown_time,
                                 wall_time=wall), rows=rows)
-        with open(a.out + ".part", "w") as fh:
-            json.dump(out, fh, indent=1)
-        os.replace(a.out + ".part", a.out)
+        save_out(a.out, out)
         report(kk, out[kk])
 
 
@@ -248,4 +293,4 @@ def report(kk, d):
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

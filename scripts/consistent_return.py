@@ -18,13 +18,11 @@ point's own share of the pressure out of the radial return (a = 0), to see how m
 """
 import json
 import os
-import shutil
 import subprocess
 import sys
-import tempfile
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _study import ROOT, patched_package, run  # noqa: E402
 CALL = "s, y = normal_return(st, t2, c + k * p, k * (a_loc + 0.5 * SQRT6 * wq))"
 RADIAL = "s, y = _radial_normal_return(st, t2, c + k * p, k * (a_loc + 0.5 * SQRT6 * wq))"
 ANCHOR = '@njit(cache=True, fastmath=FAST, error_model="numpy")\ndef _stresses('
@@ -96,15 +94,16 @@ for base, H, k in %r:
 """
 
 
+RADIAL_RETURN = [(CALL, RADIAL), (ANCHOR, FUNCTION + ANCHOR)]
+PATCHES = {False: [], True: RADIAL_RETURN, "co-located": RADIAL_RETURN + CO,
+           "no own share": [(CALL, RADIAL.replace("k * (a_loc + 0.5 * SQRT6 * wq))", "0.0)")),
+                            (ANCHOR, FUNCTION + ANCHOR)]}
+
+
 def fields(cases=(0, 1, 2), out=ROOT / "docs" / "data" / "consistent-fields-radial-return.json"):
     """consistent_fields.py --match rise in the patched copy (the radial return), then the cavity's
     volume and gas pressure of both models at the matched rises."""
-    with tempfile.TemporaryDirectory() as tmp:
-        shutil.copytree(ROOT / "radial", Path(tmp) / "radial", ignore=shutil.ignore_patterns("__pycache__"))
-        f = Path(tmp) / "radial" / "consistent.py"
-        text = f.read_text()
-        f.write_text(text.replace(CALL, RADIAL).replace(ANCHOR, FUNCTION + ANCHOR))
-        env = {**os.environ, "PYTHONPATH": tmp, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache")}
+    with patched_package(RADIAL_RETURN) as (tmp, env):
         subprocess.run([sys.executable, str(ROOT / "scripts" / "consistent_fields.py"), "--match", "rise", "--cases",
                         ",".join(map(str, cases)), "--out", str(out)], cwd=tmp, env=env, check=True)
         picked = [CASES[i] for i in cases]
@@ -112,22 +111,8 @@ def fields(cases=(0, 1, 2), out=ROOT / "docs" / "data" / "consistent-fields-radi
                        check=True)
 
 
-def run(patched, cases, cfls):
-    with tempfile.TemporaryDirectory() as tmp:
-        shutil.copytree(ROOT / "radial", Path(tmp) / "radial", ignore=shutil.ignore_patterns("__pycache__"))
-        if patched:
-            f = Path(tmp) / "radial" / "consistent.py"
-            text = f.read_text()
-            assert text.count(CALL) == 1 and text.count(ANCHOR) == 1
-            text = text.replace(CALL, RADIAL).replace(ANCHOR, FUNCTION + ANCHOR)
-            if patched == "no own share":
-                text = text.replace(RADIAL, RADIAL.replace("k * (a_loc + 0.5 * SQRT6 * wq))", "0.0)"))
-            if patched == "co-located":
-                for old, new in CO:
-                    assert text.count(old) == 1, old
-                    text = text.replace(old, new)
-            f.write_text(text)
-        env = {**os.environ, "PYTHONPATH": tmp, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache")}
+def solve_in_copy(patched, cases, cfls):
+    with patched_package(PATCHES[patched]) as (tmp, env):
         r = subprocess.run([sys.executable, "-c", RUN % (str(ROOT / "scripts"), cases, cfls)], cwd=tmp, env=env,
                            capture_output=True, text=True, check=True)
         return json.loads(r.stdout.strip().splitlines()[-1])
@@ -147,7 +132,7 @@ def main():
     for label, patched in (("as shipped (the partner's trial held)", False), ("radial (one factor)", True),
                            ("radial, the shear scaled by the nodes' factor", "co-located"),
                            ("radial, without the point's own share of the pressure (a = 0)", "no own share")):
-        res = run(patched, list(CASES), (0.75, 0.3))
+        res = solve_in_copy(patched, list(CASES), (0.75, 0.3))
         for cfl in (0.75, 0.3):
             print(f"| {label} | {cfl:g} | " + " | ".join(word(res[f"{b}|{H:g}|{k:g}|{cfl:g}"]) for b, H, k in CASES) + " |")
     print("| fem2d, radial kinematics + cone (docs/data/consistent-split.json) | | " + " | ".join(
@@ -156,7 +141,7 @@ def main():
     print()
     import numpy as np
     for label, patched in (("as shipped", False), ("radial return", True)):
-        res = run(patched, None, (0.75,))
+        res = solve_in_copy(patched, None, (0.75,))
         for ref_name, ref in (("the continuum on the same rays", split), ("the full reference", full)):
             for base in ("sand-404", "schooner", None):
                 errs, false_cam, false_ej = [], 0, 0
@@ -178,4 +163,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

@@ -22,13 +22,12 @@ node I0, point Q0, or with I0=-1 a random direction; with SHARE_NEWTON), e.g.
 """
 import argparse
 import os
-import shutil
 import subprocess
 import sys
-import tempfile
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _study import ROOT, indices, patched_package, run  # noqa: E402
+
 CASES = (("sand-404", 0.1, 1.0), ("sand-404", 0.078, 1.0), ("sand-404", 0.078, 0.5), ("schooner", 135.0, 0.45),
          ("schooner", 108.0, 0.6))
 RUN = """
@@ -64,16 +63,14 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="cfl 0.75 only")
     ap.add_argument("--forms", default=None, help="the forms to run, their indices in FORMS, comma-separated")
     a = ap.parse_args(argv)
-    with tempfile.TemporaryDirectory() as tmp:
-        shutil.copytree(ROOT / "radial", Path(tmp) / "radial", ignore=shutil.ignore_patterns("__pycache__"))
-        subprocess.run(["git", "apply", str(ROOT / "scripts" / "consistent_share.patch")], cwd=tmp, check=True)
+    forms = FORMS if a.forms is None else [FORMS[i] for i in indices(a.forms, len(FORMS), "--forms")]
+    with patched_package(patch=ROOT / "scripts" / "consistent_share.patch") as (tmp, base_env):
         print("| the share | cfl | " + " | ".join(f"{b} H {H:g}, k {k:g}" for b, H, k in CASES) + " |")
         print("|---|---|" + "---|" * len(CASES))
-        forms = FORMS if a.forms is None else [FORMS[int(i)] for i in a.forms.split(",")]
         for label, env, sand_only, cfls in forms:
             cases = CASES[:3] if sand_only else CASES[:1] if sand_only is None else CASES
             for cfl in (cfls[:1] if a.quick else cfls):
-                e = dict(os.environ, PYTHONPATH=tmp, NUMBA_CACHE_DIR=str(Path(tmp) / "cache"), **env)
+                e = {**base_env, **env}
                 r = subprocess.run([sys.executable, "-c", RUN % (cases, cfl)], env=e, cwd=tmp, capture_output=True,
                                    text=True)
                 line = r.stdout.strip().splitlines()[-1] if r.returncode == 0 else f"failed: {r.stderr.strip()[-200:]}"
@@ -83,4 +80,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

@@ -71,3 +71,30 @@ def test_a_bad_form_is_refused():
     cr = rays.consistent_arrays(sc.values["charge.cavity_radius"], 8)
     with pytest.raises(ValueError, match="radius"):
         inter_ray_pressure_share(rays, cr, np.cbrt(cr.rinit3), np.zeros_like(cr.rinit3), at="fixed")
+
+
+def test_the_label_form_sums_to_the_kernels_inter_ray_force(monkeypatch):
+    """At the end of kernel chunks of a real run, sum_q flux / dc (the label form) equals the
+    inter-ray force G of (C5) that the kernel stored for its last step (the same returned tau and
+    geometry), to the cube roots' round-off."""
+    from radial import consistent, solver
+    from radial.consistent import inter_ray_fluxes
+    from radial.kernel import W_R2H
+    scene = radial.load_scene("schooner").replace(**{"model.variant": "consistent"})
+    rays = RaySet.build(scene, 100, "uniform")
+    original = consistent.run_dome_consistent
+    errors = []
+
+    def watched(r, cr, par, outs, state, cs, budget):
+        status = original(r, cr, par, outs, state, cs, budget)
+        n = cs.rq.shape[0]
+        G_kernel = state.work[W_R2H, :n]
+        if len(errors) < 3 and np.max(np.abs(G_kernel)) > 0:
+            G = inter_ray_fluxes(cr, cs.rq, cs.tau, "label").sum(axis=1) / rays.dc
+            errors.append(np.max(np.abs(G[:n - 1] - G_kernel[:n - 1])) / np.max(np.abs(G_kernel)))
+        return status
+    monkeypatch.setattr(consistent, "run_dome_consistent", watched)
+    monkeypatch.setattr(solver, "CHUNK_WORK", 1)
+    radial.solve(scene, 100, max_steps=200)
+    assert len(errors) == 3
+    assert max(errors) < 1e-4
