@@ -1,47 +1,67 @@
-"""The finite-element reference's wall time with the changes of 2026-12-17 against the code
+"""The finite-element reference's wall time with the changes since 2026-12-17 against the code
 before, run after one another in one process, each answer's error against the fine preset of
-docs/verification.md. Now: the linear solver (SuperLU on the equilibrated tangent, symmetric
-mode, MMD(A^T+A)) and the residual's contractions as compiled loops; before: SuperLU with
-COLAMD on the raw tangent (`LinearSolver.equilibrate = False`) and numpy's einsum
-(`fem2d.assembly.COMPILED = False`).
+docs/verification.md. The codes:
+
+- "before": the code of e1f1e8d (issue 16's baseline): SuperLU with COLAMD on the raw tangent
+  (`LinearSolver.equilibrate = False`), numpy's einsum (`fem2d.assembly.COMPILED = False`),
+  plain modified Newton (`Setup.anderson = 0`);
+- "12-17": SuperLU on the equilibrated tangent (symmetric mode, MMD(A^T+A)) and the residual's
+  contractions as compiled loops, still plain modified Newton;
+- "now": that with the kept factorisation's iterations Anderson-accelerated (Setup.anderson,
+  the default).
 
     python benchmarks/fem2d_speed.py [--scenes sand-404,schooner] [--resolutions coarse,medium]
+                                     [--codes before,12-17,now]
 """
 import argparse
+import functools
 import json
 from pathlib import Path
 
 import fem2d
-from fem2d import assembly
-from fem2d.stepper import LinearSolver
+from fem2d import assembly, dome
+from fem2d.stepper import LinearSolver, Setup
 
 # the fine preset's answers (docs/verification.md), as the pins keep them
 FINE = {name: e["fine"] for name, e in json.loads(
     (Path(__file__).parents[1] / "tests" / "data" / "fem2d_reference.json").read_text())["scenes"].items()}
+CODES = {"before": (False, 0), "12-17": (True, 0), "now": (True, Setup.anderson)}
+LABELS = {"before": "before (COLAMD, raw; einsum)", "12-17": "12-17 (equilibrated, MMD; compiled)",
+          "now": "now (12-17 + Anderson)"}
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", default="sand-404,schooner")
     ap.add_argument("--resolutions", default="coarse")
+    ap.add_argument("--codes", default="before,12-17,now")
     a = ap.parse_args(argv)
-    print("| scene | preset | solver | wall [s] | ratio | steps | Newton | factorisations | R+ [m] | R+ vs fine "
+    codes = a.codes.split(",")
+    bad = [c for c in codes if c not in CODES]
+    if bad:
+        ap.error(f"--codes: {', '.join(bad)} unknown; allowed: {', '.join(CODES)}")
+    print("| scene | preset | code | wall [s] | ratio | steps | Newton | factorisations | R+ [m] | R+ vs fine "
           "| R_final vs fine | breakdown vs fine | volume drift | energy budget |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for scene in a.scenes.split(","):
         for res in a.resolutions.split(","):
-            walls = {}
-            for label, eq in (("before (COLAMD, raw; einsum)", False), ("now (equilibrated, MMD; compiled)", True)):
+            first = None
+            for code in codes:
+                eq, depth = CODES[code]
                 LinearSolver.equilibrate = assembly.COMPILED = eq
-                r = fem2d.solve(scene, res, progress=False)
-                walls[eq] = r.wall_time
+                dome.Setup = functools.partial(Setup, anderson=depth)
+                try:
+                    r = fem2d.solve(scene, res, progress=False)
+                finally:
+                    dome.Setup = Setup
+                    LinearSolver.equilibrate = assembly.COMPILED = True
+                first = first or r.wall_time
                 f = FINE[scene]
                 err = {k: getattr(r, k) / f[k] - 1.0 for k in f}
-                print(f"| {scene} | {res} | {label} | {r.wall_time:.1f} | {r.wall_time / walls[False]:.2f} | "
+                print(f"| {scene} | {res} | {LABELS[code]} | {r.wall_time:.1f} | {r.wall_time / first:.2f} | "
                       f"{r.steps} | {sum(r.history['newton'])} | {sum(r.history['factorisations'])} | "
                       f"{r.crater_radius:.5g} | {err['crater_radius']:+.2%} | {err['crater_radius_final']:+.2%} | "
                       f"{err['breakdown_time']:+.2%} | {r.volume_drift:.1e} | {r.energy_error:.1e} |", flush=True)
-    LinearSolver.equilibrate = assembly.COMPILED = True
 
 
 if __name__ == "__main__":

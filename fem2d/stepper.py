@@ -84,6 +84,9 @@ class Setup:
     max_iter: int = 25
     reuse_factor: bool = True                # modified Newton: keep the factorised tangent
     reuse_rate: float = 0.5                  # ... while the residual falls by this factor an iteration
+    anderson: int = 5                        # Anderson acceleration of the kept tangent's iterations:
+                                             # the corrections remembered (0: plain modified Newton,
+                                             # the code before 2026-12-22; _Anderson)
     solver: str = "auto"                     # "superlu", "pardiso" or "auto" (pardiso if installed)
     # the switches towards the radial model (fem2d.switches; the defaults are the continuum):
     centre: tuple | None = None              # (r, z) of the charge centre, the origin of the rays
@@ -369,6 +372,53 @@ class _Newton:
     linear_time: float
 
 
+class _Anderson:
+    """Anderson acceleration (type II; Walker & Ni, SIAM J. Numer. Anal. 49, 2011) of the
+    fixed-point iteration that Newton with a kept factorisation is: x -> x + g(x),
+    g(x) = -K0^-1 R(x), K0 the factorised tangent. That iteration converges only linearly (in the
+    late dome stage at 0.35-0.5 an iteration, points switching between elastic and plastic);
+    the accelerated step combines the last `depth` corrections,
+
+        x+ = x + g - (dX + dG) gamma,   gamma = argmin || W (g - dG gamma) ||,
+
+    dX, dG the differences x - x_i, g - g_i to the remembered iterates. W weighs the unknowns so
+    that the least squares does not compare metres with pascals: each field's corrections (the
+    displacements; the pressures with the gas's) by the largest entry of that field's first
+    correction after the factorisation, the same whatever the linear solver. A fresh
+    factorisation changes the map and clears the memory; so does a backtracked step. With an
+    empty memory the step is the plain g. At the fixed point g = 0: the converged answer is the
+    same to the Newton tolerance, only the path to it is shorter (docs/performance.md,
+    "Anderson acceleration")."""
+
+    def __init__(self, depth, n_u):
+        self.depth, self.n_u = int(depth), n_u
+        self.clear()
+
+    def clear(self):
+        self.xs, self.gs, self.w = [], [], None
+
+    def step(self, x, g):
+        """The step from the iterate x (free unknowns) with its correction g; both remembered."""
+        if self.depth <= 0:
+            return g
+        if self.w is None:
+            self.w = np.ones(g.size)
+            for part in (slice(0, self.n_u), slice(self.n_u, None)):
+                big = np.max(np.abs(g[part])) if g[part].size else 0.0
+                if big > 0.0:
+                    self.w[part] = 1.0 / big
+        gw = g * self.w
+        out = g
+        if self.xs:
+            dG = np.array([gw - gi for gi in self.gs]).T
+            dX = np.array([x - xi for xi in self.xs]).T
+            gamma = np.linalg.lstsq(dG, gw, rcond=1e-10)[0]
+            out = g - dX @ gamma - (dG @ gamma) / self.w
+        self.xs = (self.xs + [x.copy()])[-self.depth:]
+        self.gs = (self.gs + [gw])[-self.depth:]
+        return out
+
+
 def _converged(res, su):
     return res[0] < su.tol and res[1] < su.vol_tol and res[2] < 1e3 * su.vol_tol and res[3] < 1e-12
 
@@ -594,7 +644,8 @@ class Simulation:
         with a kept factorisation: the tangent is factorised again only when the residual falls by
         less than a factor `reuse_rate` in an iteration (or grows). The kept factorisation
         survives a change of dt (the tangent's 1 / dt^2 term): the convergence rate decides when
-        it is too far off. A fresh Newton step that does not reduce the residual backtracks.
+        it is too far off. The iterations on a kept factorisation are accelerated (_Anderson,
+        `Setup.anderson`). A fresh Newton step that does not reduce the residual backtracks.
         Raises StepFailed when it does not converge in max_iter iterations."""
         su = self.setup
         pat = state.pattern
@@ -615,6 +666,7 @@ class Simulation:
         fresh = lin.lu is None or not su.reuse_factor
         current = self._evaluate(state, x, dt, tangent=fresh)
         nfact = 0
+        accel = _Anderson(su.anderson, int(free[:Nu].sum()))
         for it in range(su.max_iter):
             residuals.append(current.res)
             if it > 0 and _converged(current.res, su):
@@ -623,12 +675,14 @@ class Simulation:
             if fresh:
                 lin.factor(_reduced(current.tangent(), red))
                 nfact += 1
+                accel.clear()
             dx = np.zeros_like(x)
             dx[free] = _solve_reduced(lin.solve, -current.R[free], red)
             lin_time += _time.perf_counter() - tl
             if not np.all(np.isfinite(dx)):
                 raise StepFailed(f"t = {state.t:.6g} s: the linear solve gave non-finite values")
-            x_trial = x + dx
+            x_trial = x.copy()
+            x_trial[free] += accel.step(x[free], dx[free])
             trial = self._evaluate(state, x_trial, dt, tangent=False)
             rate = _residual_size(trial.res, su) / max(_residual_size(current.res, su), 1e-300)
             if rate > 1.0 and not fresh:
@@ -643,6 +697,7 @@ class Simulation:
                     lam *= 0.5
                 x_trial = x + lam * dx
                 line_search.append(lam)
+                accel.clear()
             x, current = x_trial, trial
             fresh = rate > su.reuse_rate or not su.reuse_factor
         else:
