@@ -4,7 +4,7 @@ docs/verification.md. The codes:
 
 - "before": the code of e1f1e8d (issue 16's baseline): SuperLU with COLAMD on the raw tangent
   (`LinearSolver.equilibrate = False`), numpy's einsum (`fem2d.assembly.COMPILED = False`),
-  plain modified Newton (`Setup.anderson = 0`);
+  plain modified Newton (`fem2d.solve(..., anderson=0)`);
 - "12-17": SuperLU on the equilibrated tangent (symmetric mode, MMD(A^T+A)) and the residual's
   contractions as compiled loops, still plain modified Newton;
 - "now": that with the kept factorisation's iterations Anderson-accelerated (Setup.anderson,
@@ -14,12 +14,11 @@ docs/verification.md. The codes:
                                      [--codes before,12-17,now]
 """
 import argparse
-import functools
 import json
 from pathlib import Path
 
 import fem2d
-from fem2d import assembly, dome
+from fem2d import assembly
 from fem2d.stepper import LinearSolver, Setup
 
 # the fine preset's answers (docs/verification.md), as the pins keep them
@@ -49,11 +48,9 @@ def main(argv=None):
             for code in codes:
                 eq, depth = CODES[code]
                 LinearSolver.equilibrate = assembly.COMPILED = eq
-                dome.Setup = functools.partial(Setup, anderson=depth)
                 try:
-                    r = fem2d.solve(scene, res, progress=False)
+                    r = fem2d.solve(scene, res, progress=False, anderson=depth)
                 finally:
-                    dome.Setup = Setup
                     LinearSolver.equilibrate = assembly.COMPILED = True
                 first = first or r.wall_time
                 f = FINE[scene]

@@ -338,7 +338,7 @@ class DomeRun:
     def __init__(self, scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
                  frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
                  motion=0.05, damping=0.0, kinematics="free", deviator="full", cone=None, overburden=True,
-                 initial="field"):
+                 initial="field", anderson=Setup.anderson):
         self.t_start = _time.perf_counter()
         scene = load_scene(scene)
         if isinstance(resolution, str) and resolution not in PRESETS:
@@ -351,6 +351,9 @@ class DomeRun:
         self.rho = values["medium.density"]
         setup, self.p1_0 = scene_setup(scene, sw)
         setup.damping = damping
+        if isinstance(anderson, bool) or not isinstance(anderson, int) or anderson < 0:
+            raise ValueError(f"anderson = {anderson!r}: it must be a whole number >= 0 (0: plain modified Newton)")
+        setup.anderson = anderson
         rm, self.spec, self.preset = scene_mesh(scene, resolution, far)
         self.sim = Simulation(rm.quadratic(), setup,
                               velocity=initial_velocity(scene, self.spec.Rf, sw["initial"], sw["cone"]))
@@ -656,11 +659,14 @@ class DomeRun:
 def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
           frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
           motion=0.05, damping=0.0, kinematics="free", deviator="full", cone=None, overburden=True,
-          initial="field"):
+          initial="field", anderson=Setup.anderson):
     """Run the finite-element reference on a scene (a Scene, a shipped name or a path).
 
     resolution: "coarse", "medium" or "fine" (PRESETS). motion: largest move of the surface in
-    a step, as a fraction of the smallest element size at the surface. Returns a FemResult;
+    a step, as a fraction of the smallest element size at the surface. anderson: the corrections
+    the Newton iterations on a kept factorisation are accelerated over (fem2d.stepper._Anderson;
+    0 gives the plain modified Newton of the runs before 2026-12-22, the same answers to the
+    Newton tolerance by another path). Returns a FemResult;
     Ctrl-C (KeyboardInterrupt) raises Interrupted carrying the result to the last finished step.
     progress: None (automatic: a bar on a terminal or in a notebook, a line every few seconds
     elsewhere, through logging when it is configured; radial._progress), False (none), True,
@@ -676,7 +682,8 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     run = DomeRun(scene, resolution, profile_rises=profile_rises, profile_times=profile_times,
                   frame_times=frame_times, progress=progress, far=far, max_steps=max_steps,
                   remesh_angle=remesh_angle, remesh_ratio=remesh_ratio, motion=motion, damping=damping,
-                  kinematics=kinematics, deviator=deviator, cone=cone, overburden=overburden, initial=initial)
+                  kinematics=kinematics, deviator=deviator, cone=cone, overburden=overburden, initial=initial,
+                  anderson=anderson)
     try:
         return _drive(run)
     finally:

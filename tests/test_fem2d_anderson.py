@@ -90,3 +90,14 @@ def test_same_states_with_fewer_residuals_on_schooner():
     assert np.abs(a.v - b.v).max() <= 1e-6 * scale, np.abs(a.v - b.v).max() / scale
     assert abs(a.p1 / b.p1 - 1.0) <= 1e-9
     assert its[1] < 0.85 * its[0], its
+
+
+def test_solve_takes_the_depth_and_refuses_a_bad_one():
+    import fem2d
+    import pytest
+    for bad in (-1, 2.5, True, "5"):
+        with pytest.raises(ValueError, match="anderson"):
+            fem2d.solve("sand-404", "coarse", anderson=bad, max_steps=1, progress=False)
+    runs = {d: fem2d.solve("sand-404", "coarse", anderson=d, max_steps=12, progress=False) for d in (0, 5)}
+    its = {d: sum(r.history["newton"]) for d, r in runs.items()}
+    assert its[5] < its[0], its            # the keyword reaches the stepper
