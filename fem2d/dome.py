@@ -351,9 +351,7 @@ class DomeRun:
         self.rho = values["medium.density"]
         setup, self.p1_0 = scene_setup(scene, sw)
         setup.damping = damping
-        if isinstance(anderson, bool) or not isinstance(anderson, int) or anderson < 0:
-            raise ValueError(f"anderson = {anderson!r}: it must be a whole number >= 0 (0: plain modified Newton)")
-        setup.anderson = anderson
+        setup.anderson = anderson                 # checked by Setup.check in Simulation
         rm, self.spec, self.preset = scene_mesh(scene, resolution, far)
         self.sim = Simulation(rm.quadratic(), setup,
                               velocity=initial_velocity(scene, self.spec.Rf, sw["initial"], sw["cone"]))
@@ -665,8 +663,9 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     resolution: "coarse", "medium" or "fine" (PRESETS). motion: largest move of the surface in
     a step, as a fraction of the smallest element size at the surface. anderson: the corrections
     the Newton iterations on a kept factorisation are accelerated over (fem2d.stepper._Anderson;
-    0 gives the plain modified Newton of the runs before 2026-12-22, the same answers to the
-    Newton tolerance by another path). Returns a FemResult;
+    0 gives the plain modified Newton of the runs before 2026-12-22: the same Newton tolerance by
+    another path, so answers that differ within the solver-path spread of docs/verification.md,
+    e.g. Schooner coarse R+ by 0.3%). Returns a FemResult;
     Ctrl-C (KeyboardInterrupt) raises Interrupted carrying the result to the last finished step.
     progress: None (automatic: a bar on a terminal or in a notebook, a line every few seconds
     elsewhere, through logging when it is configured; radial._progress), False (none), True,

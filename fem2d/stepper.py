@@ -33,6 +33,7 @@ All extensive quantities (forces, volumes, energies) are per radian of azimuth: 
 from __future__ import annotations
 
 import dataclasses
+import numbers
 import time as _time
 
 import numpy as np
@@ -104,6 +105,8 @@ class Setup:
         if (self.kinematics != "free" or self.deviator != "full" or self.cone is not None) and self.centre is None:
             raise ValueError("kinematics = 'radial', deviator = 'ray-shear' and cone need the charge centre "
                              "(Setup.centre)")
+        if isinstance(self.anderson, bool) or not isinstance(self.anderson, numbers.Integral) or self.anderson < 0:
+            raise ValueError(f"anderson = {self.anderson!r}: it must be a whole number >= 0 (0: plain modified Newton)")
         if not self.overburden and self.lithostatic is None:
             raise ValueError("overburden = False needs the lithostatic state (Setup.lithostatic)")
 
@@ -385,10 +388,13 @@ class _Anderson:
     that the least squares does not compare metres with pascals: each field's corrections (the
     displacements; the pressures with the gas's) by the largest entry of that field's first
     correction after the factorisation, the same whatever the linear solver. A fresh
-    factorisation changes the map and clears the memory; so does a backtracked step. With an
-    empty memory the step is the plain g. At the fixed point g = 0: the converged answer is the
-    same to the Newton tolerance, only the path to it is shorter (docs/performance.md,
-    "Anderson acceleration")."""
+    factorisation changes the map and clears the memory (a backtracked step is always followed by
+    one). With an empty memory the step is the plain g. At the fixed point g = 0: each step
+    converges to the same tolerance as without the acceleration, by another path (on average a
+    shorter one, the saving mostly in factorisations). Over a run the other path can tip points
+    between elastic and plastic, so a run's answers differ by the solver-path spread of
+    docs/verification.md (Schooner coarse R+ 82.98 or 83.27 m), not by round-off
+    (docs/performance.md, "Anderson acceleration")."""
 
     def __init__(self, depth, n_u):
         self.depth, self.n_u = int(depth), n_u
@@ -685,19 +691,15 @@ class Simulation:
             x_trial[free] += accel.step(x[free], dx[free])
             trial = self._evaluate(state, x_trial, dt, tangent=False)
             rate = _residual_size(trial.res, su) / max(_residual_size(current.res, su), 1e-300)
+            if not np.isfinite(rate):
+                rate = np.inf           # a non-finite residual is never a good step
             if rate > 1.0 and not fresh:
-                fresh = True            # the kept tangent is too old: refactorise, same x
+                fresh = True            # the kept tangent (or the extrapolation) failed: refactorise, same x
                 continue
-            if rate > 1.0:              # a fresh Newton step that does not help: backtrack
-                lam = 0.5
-                while lam > 1.0 / 16:
-                    trial = self._evaluate(state, x + lam * dx, dt, tangent=False)
-                    if _residual_size(trial.res, su) < _residual_size(current.res, su):
-                        break
-                    lam *= 0.5
-                x_trial = x + lam * dx
+            if rate > 1.0:              # a fresh Newton step that does not help: backtrack along it
+                # (fresh: the memory was cleared at the factorisation, so the trial was x + dx)
+                lam, x_trial, trial = self._backtrack(state, x, dx, dt, current)
                 line_search.append(lam)
-                accel.clear()
             x, current = x_trial, trial
             fresh = rate > su.reuse_rate or not su.reuse_factor
         else:
@@ -709,6 +711,19 @@ class Simulation:
                                  f"volume {current.res[1]:.2e})")
         return _Newton(x=x, evaluation=current, residuals=residuals, line_search=line_search,
                        factorisations=nfact, linear_time=lin_time)
+
+    def _backtrack(self, state, x, dx, dt, current):
+        """The backtracking line search along dx from x (whose evaluation is `current`): the
+        first of lam = 1/2, 1/4, 1/8, 1/16 whose residual is smaller, or 1/16 if none is.
+        Returns lam, the iterate x + lam dx and the evaluation at that iterate."""
+        su = self.setup
+        size0 = _residual_size(current.res, su)
+        for lam in (0.5, 0.25, 0.125, 0.0625):
+            x_trial = x + lam * dx
+            trial = self._evaluate(state, x_trial, dt, tangent=False)
+            if _residual_size(trial.res, su) < size0:
+                break
+        return lam, x_trial, trial
 
     def _accept(self, state, dt, x, evaluation):
         """The state at the end of a converged step from `state` (x: the unknowns of its solution,

@@ -8,11 +8,13 @@ import numpy as np
 
 from fem2d import dome
 from fem2d.stepper import Setup, Simulation, _Anderson
+from fem2d.switches import check_switches
 from radial import load_scene
 
 
 def _linear_problem(n=12, seed=3):
-    """A x = b with a kept 'tangent' K0 = diag(A) * 1.6: the plain iteration's rate about 0.9."""
+    """A x = b with a kept 'tangent' K0 = diag(A) * 1.6: the plain iteration's rate (the spectral
+    radius of I - K0^-1 A) is about 0.8."""
     rng = np.random.default_rng(seed)
     A = np.eye(n) * 4.0 + rng.normal(scale=0.6, size=(n, n))
     b = rng.normal(size=n)
@@ -41,7 +43,7 @@ def test_depth_zero_is_the_plain_iteration():
     g = np.arange(12.0)
     assert acc.step(np.zeros(12), g) is g
     x, k, _ = _iterate(A, b, K0, 0, 6)
-    assert k > 100                         # the plain iteration crawls (rate about 0.9)
+    assert k > 100                         # the plain iteration crawls (rate about 0.8)
 
 
 def test_anderson_converges_where_the_plain_iteration_crawls():
@@ -67,12 +69,33 @@ def test_the_step_does_not_depend_on_the_units():
         assert np.allclose(S @ u, u2, rtol=1e-9, atol=1e-12 * np.abs(u2).max())
 
 
-def _dome_simulation(depth):
+def test_the_memory_holds_depth_corrections_and_clears():
+    acc = _Anderson(3, 2)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        acc.step(rng.normal(size=4), rng.normal(size=4))
+    assert len(acc.xs) == len(acc.gs) == 3
+    acc.clear()
+    g = rng.normal(size=4)
+    assert acc.step(rng.normal(size=4), g) is g and len(acc.xs) == 1
+
+
+def test_one_remembered_pair_is_the_secant_step():
+    """On a scalar linear map x -> x + g(x), g = c (x* - x), the second step lands on x*."""
+    acc, xstar, c = _Anderson(2, 1), 3.0, 0.3
+    x = np.array([0.0])
+    x = x + acc.step(x, c * (xstar - x))
+    x = x + acc.step(x, c * (xstar - x))
+    assert abs(x[0] - xstar) < 1e-12
+
+
+def _dome_simulation(depth, kinematics="free", tol_factor=1.0):
     scene = load_scene("schooner")
-    setup, _ = dome.scene_setup(scene)
-    setup = dataclasses.replace(setup, anderson=depth)
+    sw = check_switches(kinematics, "full", None, True, "field", theta_max_deg=scene.values.get("model.theta_max_deg"))
+    setup, _ = dome.scene_setup(scene, sw)
+    setup = dataclasses.replace(setup, anderson=depth, tol=setup.tol * tol_factor)
     rm, spec, _ = dome.scene_mesh(scene, "coarse")
-    return Simulation(rm.quadratic(), setup, velocity=dome.initial_velocity(scene, spec.Rf))
+    return Simulation(rm.quadratic(), setup, velocity=dome.initial_velocity(scene, spec.Rf, sw["initial"], sw["cone"]))
 
 
 def test_same_states_with_fewer_residuals_on_schooner():
@@ -98,6 +121,61 @@ def test_solve_takes_the_depth_and_refuses_a_bad_one():
     for bad in (-1, 2.5, True, "5"):
         with pytest.raises(ValueError, match="anderson"):
             fem2d.solve("sand-404", "coarse", anderson=bad, max_steps=1, progress=False)
+        with pytest.raises(ValueError, match="anderson"):
+            Setup(None, anderson=bad).check()
     runs = {d: fem2d.solve("sand-404", "coarse", anderson=d, max_steps=12, progress=False) for d in (0, 5)}
     its = {d: sum(r.history["newton"]) for d, r in runs.items()}
     assert its[5] < its[0], its            # the keyword reaches the stepper
+
+
+def test_the_rays_kinematics_stay_on_the_rays_and_converge_as_well():
+    """kinematics = "radial" (the unknowns reduced to the rays, u = T a): twenty steps with and
+    without the acceleration against a run at a thousandth of the tolerance. Every iterate stays
+    in the range of T and the held unknowns stay zero; the accelerated run is no further from
+    the tight one than twice the plain run's distance (measured 1.9e-5 against 2.0e-4 of the
+    largest velocity: in this reduced system the velocity is sensitive to the tolerance)."""
+    sims = {"tight": _dome_simulation(0, "radial", 1e-3), "plain": _dome_simulation(0, "radial"),
+            "fast": _dome_simulation(Setup.anderson, "radial")}
+    fast = sims["fast"]
+    seen = []
+    orig = fast._evaluate
+
+    def evaluate(state, x, dt, tangent):
+        T = fast._reduction(state)[0]
+        free = state.pattern.free
+        xf = x[free]
+        seen.append((np.abs(xf - T @ (T.T @ xf)).max() / max(np.abs(xf).max(), 1e-300), np.abs(x[~free]).max()))
+        return orig(state, x, dt, tangent)
+
+    fast._evaluate = evaluate
+    for _ in range(20):
+        for sim in sims.values():
+            sim.step(2e-3)
+    a = sims["tight"].state
+    scale = np.abs(a.v).max()
+    err = {k: np.abs(a.v - sims[k].state.v).max() / scale for k in ("plain", "fast")}
+    assert err["fast"] <= 2.0 * err["plain"] + 1e-6, err
+    assert abs(a.p1 / fast.state.p1 - 1.0) <= 1e-9
+    assert len(seen) > 20 and max(s[0] for s in seen) <= 1e-12 and max(s[1] for s in seen) == 0.0
+
+
+def test_the_line_search_returns_the_evaluation_of_its_iterate():
+    """A residual that no backtracking factor improves: the search ends at 1/16 and returns the
+    evaluation made at x + dx / 16 (the search before 2026-12-22 returned x + dx / 16 with the
+    evaluation of x + dx / 8)."""
+    sim = _dome_simulation(0)
+    st = sim.state
+    x = np.concatenate([np.zeros(st.pattern.Nu), st.p, [st.p1]])
+    current = sim._evaluate(st, x, 2e-3, tangent=False)
+    calls = []
+
+    def worse(state, xx, dt, tangent):
+        ev = dataclasses.replace(current, res=tuple(1e6 * np.asarray(current.res) + 1.0))
+        calls.append((xx.copy(), ev))
+        return ev
+
+    sim._evaluate = worse
+    dx = np.ones_like(x)
+    lam, x_trial, trial = sim._backtrack(st, x, dx, 2e-3, current)
+    assert lam == 1.0 / 16 and len(calls) == 4
+    assert np.array_equal(x_trial, x + dx / 16) and np.array_equal(calls[-1][0], x_trial) and trial is calls[-1][1]
