@@ -10,6 +10,10 @@ docs/verification.md. The codes:
 - "now": that with the kept factorisation's iterations Anderson-accelerated (Setup.anderson,
   the default).
 
+The three are today's code with those switches, so each has what no switch undoes: since
+6deeccd the line search's fix (its last step, x + dx/16, with the evaluation of that iterate),
+which moves every code's Newton path (docs/performance.md).
+
     python benchmarks/fem2d_speed.py [--scenes sand-404,schooner] [--resolutions coarse,medium]
                                      [--codes before,12-17,now]
 """
