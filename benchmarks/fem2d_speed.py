@@ -7,15 +7,17 @@ docs/verification.md. The codes:
   plain modified Newton (`fem2d.solve(..., anderson=0)`);
 - "12-17": SuperLU on the equilibrated tangent (symmetric mode, MMD(A^T+A)) and the residual's
   contractions as compiled loops, still plain modified Newton;
-- "now": that with the kept factorisation's iterations Anderson-accelerated (Setup.anderson,
-  the default).
+- "anderson": that with the kept factorisation's iterations Anderson-accelerated
+  (Setup.anderson, the default), reuse_rate 0.5;
+- "now": that with the preset's reuse_rate (fem2d.presets: 0.85 on medium, 0.5 on coarse and
+  fine, so "now" and "anderson" are the same code on coarse).
 
 The three are today's code with those switches, so each has what no switch undoes: since
 6deeccd the line search's fix (its last step, x + dx/16, with the evaluation of that iterate),
 which moves every code's Newton path (docs/performance.md).
 
     python benchmarks/fem2d_speed.py [--scenes sand-404,schooner] [--resolutions coarse,medium]
-                                     [--codes before,12-17,now]
+                                     [--codes before,12-17,anderson,now]
 """
 import argparse
 import json
@@ -28,9 +30,11 @@ from fem2d.stepper import LinearSolver, Setup
 # the fine preset's answers (docs/verification.md), as the pins keep them
 FINE = {name: e["fine"] for name, e in json.loads(
     (Path(__file__).parents[1] / "tests" / "data" / "fem2d_reference.json").read_text())["scenes"].items()}
-CODES = {"before": (False, 0), "12-17": (True, 0), "now": (True, Setup.anderson)}
+# (equilibrated solver and compiled contractions, Anderson's depth, reuse_rate: None = the preset's)
+CODES = {"before": (False, 0, 0.5), "12-17": (True, 0, 0.5), "anderson": (True, Setup.anderson, 0.5),
+         "now": (True, Setup.anderson, None)}
 LABELS = {"before": "before (COLAMD, raw; einsum)", "12-17": "12-17 (equilibrated, MMD; compiled)",
-          "now": "now (12-17 + Anderson)"}
+          "anderson": "12-17 + Anderson", "now": "now (+ the preset's reuse_rate)"}
 
 
 def main(argv=None):
@@ -50,10 +54,10 @@ def main(argv=None):
         for res in a.resolutions.split(","):
             first = None
             for code in codes:
-                eq, depth = CODES[code]
+                eq, depth, rate = CODES[code]
                 LinearSolver.equilibrate = assembly.COMPILED = eq
                 try:
-                    r = fem2d.solve(scene, res, progress=False, anderson=depth)
+                    r = fem2d.solve(scene, res, progress=False, anderson=depth, reuse_rate=rate)
                 finally:
                     LinearSolver.equilibrate = assembly.COMPILED = True
                 first = first or r.wall_time

@@ -338,7 +338,7 @@ class DomeRun:
     def __init__(self, scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
                  frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
                  motion=0.05, damping=0.0, kinematics="free", deviator="full", cone=None, overburden=True,
-                 initial="field", anderson=Setup.anderson):
+                 initial="field", anderson=Setup.anderson, reuse_rate=None):
         self.t_start = _time.perf_counter()
         scene = load_scene(scene)
         if isinstance(resolution, str) and resolution not in PRESETS:
@@ -353,6 +353,7 @@ class DomeRun:
         setup.damping = damping
         setup.anderson = anderson                 # checked by Setup.check in Simulation
         rm, self.spec, self.preset = scene_mesh(scene, resolution, far)
+        setup.reuse_rate = self.preset.get("reuse_rate", Setup.reuse_rate) if reuse_rate is None else reuse_rate
         self.sim = Simulation(rm.quadratic(), setup,
                               velocity=initial_velocity(scene, self.spec.Rf, sw["initial"], sw["cone"]))
         self.rise_break = values["model.breakdown_rise"] * H
@@ -657,7 +658,7 @@ class DomeRun:
 def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
           frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
           motion=0.05, damping=0.0, kinematics="free", deviator="full", cone=None, overburden=True,
-          initial="field", anderson=Setup.anderson):
+          initial="field", anderson=Setup.anderson, reuse_rate=None):
     """Run the finite-element reference on a scene (a Scene, a shipped name or a path).
 
     resolution: "coarse", "medium" or "fine" (PRESETS). motion: largest move of the surface in
@@ -665,7 +666,9 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     the Newton iterations on a kept factorisation are accelerated over (fem2d.stepper._Anderson;
     0 gives the plain modified Newton of the runs before 2026-12-22: the same Newton tolerance by
     another path, so answers that differ within the solver-path spread of docs/verification.md,
-    e.g. Schooner coarse R+ by 0.3%). Returns a FemResult;
+    e.g. Schooner coarse R+ by 0.3%). reuse_rate: the kept factorisation is refactorised when
+    the residual falls by less than this factor an iteration, in (0, 1]; None takes the
+    preset's (fem2d.presets: 0.5 coarse and fine, 0.85 medium). Returns a FemResult;
     Ctrl-C (KeyboardInterrupt) raises Interrupted carrying the result to the last finished step.
     progress: None (automatic: a bar on a terminal or in a notebook, a line every few seconds
     elsewhere, through logging when it is configured; radial._progress), False (none), True,
@@ -682,7 +685,7 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
                   frame_times=frame_times, progress=progress, far=far, max_steps=max_steps,
                   remesh_angle=remesh_angle, remesh_ratio=remesh_ratio, motion=motion, damping=damping,
                   kinematics=kinematics, deviator=deviator, cone=cone, overburden=overburden, initial=initial,
-                  anderson=anderson)
+                  anderson=anderson, reuse_rate=reuse_rate)
     try:
         return _drive(run)
     finally:

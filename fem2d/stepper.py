@@ -107,6 +107,10 @@ class Setup:
                              "(Setup.centre)")
         if isinstance(self.anderson, bool) or not isinstance(self.anderson, numbers.Integral) or self.anderson < 0:
             raise ValueError(f"anderson = {self.anderson!r}: it must be a whole number >= 0 (0: plain modified Newton)")
+        if isinstance(self.reuse_rate, bool) or not isinstance(self.reuse_rate, numbers.Real) \
+                or not 0.0 < self.reuse_rate <= 1.0:
+            raise ValueError(f"reuse_rate = {self.reuse_rate!r}: it must be a number in (0, 1] (the factor the "
+                             "residual must fall by an iteration on a kept factorisation)")
         if not self.overburden and self.lithostatic is None:
             raise ValueError("overburden = False needs the lithostatic state (Setup.lithostatic)")
 

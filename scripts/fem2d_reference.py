@@ -55,18 +55,21 @@ PATHS = {"default": {}, "reuse_rate=0.1": {"reuse_rate": 0.1}, "reuse_rate=0.01"
 
 
 def run(name, setup_fields):
-    """fem2d.solve(name, "coarse") with the given Setup fields."""
+    """fem2d.solve(name, "coarse") with the given Setup fields (reuse_rate through solve's
+    keyword: the preset's value would replace a Setup field)."""
     original = dome.scene_setup
+    fields = dict(setup_fields)
+    reuse_rate = fields.pop("reuse_rate", None)
 
     def scene_setup(*a, **k):
         setup, p1_0 = original(*a, **k)
-        for key, value in setup_fields.items():
+        for key, value in fields.items():
             setattr(setup, key, value)
         return setup, p1_0
 
     dome.scene_setup = scene_setup
     try:
-        return fem2d.solve(name, resolution="coarse", progress=False)
+        return fem2d.solve(name, resolution="coarse", progress=False, reuse_rate=reuse_rate)
     finally:
         dome.scene_setup = original
 

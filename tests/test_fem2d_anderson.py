@@ -179,3 +179,21 @@ def test_the_line_search_returns_the_evaluation_of_its_iterate():
     lam, x_trial, trial = sim._backtrack(st, x, dx, 2e-3, current)
     assert lam == 1.0 / 16 and len(calls) == 4
     assert np.array_equal(x_trial, x + dx / 16) and np.array_equal(calls[-1][0], x_trial) and trial is calls[-1][1]
+
+
+def test_reuse_rate_comes_from_the_preset_or_the_keyword_and_a_bad_one_is_refused():
+    """The preset's reuse_rate reaches the stepper (medium keeps its factorisation longer), the
+    keyword overrides it, and it changes the work: twelve steps of sand-404 coarse at 0.95 make
+    fewer factorisations than at 0.2."""
+    import fem2d
+    import pytest
+    from fem2d.presets import PRESETS
+    assert PRESETS["medium"]["reuse_rate"] > PRESETS["coarse"]["reuse_rate"]
+    assert dome.DomeRun("sand-404", "medium", progress=False).sim.setup.reuse_rate == PRESETS["medium"]["reuse_rate"]
+    assert dome.DomeRun("sand-404", "medium", progress=False, reuse_rate=0.3).sim.setup.reuse_rate == 0.3
+    for bad in (0, 1.5, -0.1, True, "0.5"):
+        with pytest.raises(ValueError, match="reuse_rate"):
+            fem2d.solve("sand-404", "coarse", reuse_rate=bad, max_steps=1, progress=False)
+    runs = {q: fem2d.solve("sand-404", "coarse", reuse_rate=q, max_steps=12, progress=False) for q in (0.2, 0.95)}
+    fact = {q: sum(r.history["factorisations"]) for q, r in runs.items()}
+    assert fact[0.95] < fact[0.2], fact
