@@ -37,7 +37,7 @@ def main(argv=None):
         d = json.loads(out)
         base = base or d["wall"]
         print(f"| {rate:g} | {d['wall']:.1f} | {d['wall'] / base:.2f} | {d['steps']} | {d['newton']} | "
-              f"{d['factorisations']} | {d['R']:.3f} | {d['R_final']:.2f} | {d['breakdown']:.4f} |", flush=True)
+              f"{d['factorisations']} | {d['R']:.6g} | {d['R_final']:.6g} | {d['breakdown']:.5g} |", flush=True)
 
 
 if __name__ == "__main__":
