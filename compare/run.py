@@ -94,7 +94,9 @@ def numerical_options(cells=200, resolution=DEFAULT_RESOLUTION) -> dict:
     import fem2d
     fem = _defaults(fem2d.solve, skip=("profile_rises", "profile_times", "frame_times", "progress"))
     fem["resolution"] = resolution
-    fem["mesh"] = dict(PRESETS[resolution])
+    mesh = dict(PRESETS[resolution])
+    fem["reuse_rate"] = mesh.pop("reuse_rate")      # the preset's, which solve's reuse_rate=None takes
+    fem["mesh"] = mesh
     ls = LinearSolver()
     fem["linear_solver"] = {"name": ls.name, **({"ordering": ls.ordering, "equilibrate": ls.equilibrate,
                                                  "pivot_threshold": ls.pivot_threshold} if ls.name == "superlu"
