@@ -11,6 +11,7 @@ With --modes, the same cut copies give R+ where the variant ends as a camouflet 
 continuum held to its own rays (docs/validation.md, "Over the validity map"): which of its
 stresses stops the dome.
 """
+import argparse
 import os
 import subprocess
 import sys
@@ -72,10 +73,12 @@ def modes():
         print(f"| {name} | " + " | ".join(timed(cut, RADII)) + " |", flush=True)
 
 
-def main():
-    import radial
-    if "--modes" in sys.argv[1:]:
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--modes", action="store_true", help="which of the variant's stresses stops the dome")
+    if ap.parse_args(argv).modes:
         return modes()
+    import radial
     base = None
     print("| the point loop | us a step | share of the step |\n|---|---|---|")
     for name, cut in CUTS.items():

@@ -16,7 +16,6 @@ without feeding it back; and each ray's flux Q in both (the variant's P / (rho K
     python scripts/consistent_fields.py --match rise --out docs/data/consistent-fields-rise.json
 """
 import argparse
-import contextlib
 import json
 import math
 import os
@@ -134,28 +133,20 @@ def load_out(path, must_exist=False):
 
 
 def save_out(path, out, probe=False):
-    """Write the results whole (through a new temporary file beside it and a rename, so that an
-    interrupt leaves the last complete file); the temporary file is removed if the write fails.
-    probe: only see that a file can be made there, and write nothing."""
-    try:
-        fd, part = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), prefix=os.path.basename(path) + ".",
-                                    suffix=".part")
-    except OSError as e:
-        raise StudyInputError(f"--out {path}: it cannot be written there ({e.strerror})") from None
+    """Write the results whole (compare.outputs.atomic_write_text: a temporary file beside it and
+    a rename, so that an interrupt leaves the last complete file). probe: only see that a file
+    can be made there, and write nothing."""
+    from compare.outputs import OutputError, atomic_write_text
     if probe:
-        os.close(fd)
-        os.remove(part)
+        try:
+            tempfile.TemporaryFile(dir=os.path.dirname(os.path.abspath(path))).close()
+        except OSError as e:
+            raise StudyInputError(f"--out {path}: it cannot be written there ({e.strerror})") from None
         return
     try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(out, fh, indent=1)
-        os.replace(part, path)
-    except BaseException as e:
-        with contextlib.suppress(OSError):
-            os.remove(part)
-        if isinstance(e, OSError):
-            raise StudyInputError(f"--out {path}: it cannot be written ({e.strerror})") from None
-        raise
+        atomic_write_text(path, json.dumps(out, indent=1))
+    except OutputError as e:
+        raise StudyInputError(f"--out {path}: {e}") from None
 
 
 def main(argv=None):

@@ -16,6 +16,7 @@ point's own share of the pressure out of the radial return (a = 0), to see how m
     python scripts/consistent_return.py --fields   # the sand cases point by point under the radial return (5 min;
                                                    # docs/data/consistent-fields-radial-return.json)
 """
+import argparse
 import json
 import os
 import subprocess
@@ -122,8 +123,11 @@ def word(v):
     return f"{v[1]:.4g} m" if v[0] == "ejection" else f"{v[0]} at {v[2]:.3g} s"
 
 
-def main():
-    if "--fields" in sys.argv[1:]:
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fields", action="store_true",
+                    help="the sand cases point by point under the radial return (docs/data/consistent-fields-radial-return.json)")
+    if ap.parse_args(argv).fields:
         return fields()
     split = json.load(open(ROOT / "docs" / "data" / "consistent-split.json"))
     full = json.load(open(ROOT / "docs" / "data" / "validity-map.json"))["fem2d"]

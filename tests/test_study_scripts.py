@@ -1,0 +1,88 @@
+"""The consistent variant's study scripts (scripts/consistent_*.py, scripts/_study.py) as a user
+meets them: a bad value or an --out that is not theirs is one line and exit 2, the user's file
+untouched; a real Ctrl-C ends with 130, one line, no traceback, no temporary copy left."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
+
+
+def _run(args, cwd):
+    return subprocess.run([sys.executable, str(SCRIPTS / args[0]), *args[1:]], cwd=cwd, capture_output=True,
+                          text=True, timeout=120)
+
+
+@pytest.mark.parametrize("args, says", [
+    (["consistent_fields.py", "--cases", "9"], "--cases = '9': it must be indices from 0 to 4"),
+    (["consistent_fields.py", "--cases", "a"], "--cases = 'a'"),
+    (["consistent_share.py", "--forms", "99"], "--forms = '99'"),
+    (["consistent_fields.py", "--report", "--out", "nothere.json"], "there is no such file to report"),
+    (["consistent_fields.py", "--out", "nodir/x.json"], "it cannot be written there"),
+])
+def test_a_bad_value_is_one_line_and_exit_2(tmp_path, args, says):
+    r = _run(args, tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert says in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_an_out_that_is_a_users_file_or_folder_is_refused_and_kept(tmp_path):
+    notes = tmp_path / "notes.txt"
+    notes.write_text("my notes\n")
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "a.txt").write_text("a\n")
+    for out in ("notes.txt", "mine"):
+        r = _run(["consistent_fields.py", "--cases", "2", "--out", out], tmp_path)
+        assert r.returncode == 2 and "not a results file of this script" in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert notes.read_text() == "my notes\n" and (tmp_path / "mine" / "a.txt").read_text() == "a\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine", "notes.txt"]
+
+
+def test_ctrl_c_ends_a_study_with_130_and_leaves_no_copy(tmp_path):
+    """A real SIGINT while the study runs its patched copy: 130, one line, the copy removed."""
+    env = {**os.environ, "TMPDIR": str(tmp_path)}          # the patched copy's folder goes here
+    p = subprocess.Popen([sys.executable, str(SCRIPTS / "consistent_share.py"), "--forms", "1"], cwd=tmp_path,
+                         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 60
+    while not any(tmp_path.iterdir()) and time.monotonic() < deadline:   # the copy exists: the study runs
+        time.sleep(0.1)
+    assert any(tmp_path.iterdir()), "the study made no temporary copy"
+    time.sleep(2.0)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert err.strip() == "consistent_share.py: interrupted", err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_patch_that_no_longer_applies_is_one_line(tmp_path, monkeypatch):
+    """The kernel's text changed under a study: it says so in one line (StudyOutOfDate), exit 1."""
+    sys.path.insert(0, str(SCRIPTS))
+    import _study
+    with pytest.raises(_study.StudyOutOfDate, match="has changed"):
+        with _study.patched_package([("this text is not in the kernel", "x")]):
+            pass
+    bad = tmp_path / "bad.patch"
+    bad.write_text("--- a/radial/consistent.py\n+++ b/radial/consistent.py\n@@ -1,1 +1,1 @@\n-no such line\n+x\n")
+    with pytest.raises(_study.StudyOutOfDate, match="no longer applies"):
+        with _study.patched_package(patch=bad):
+            pass
+    monkeypatch.setattr(sys, "argv", ["study.py"])
+
+    def main():
+        raise _study.StudyOutOfDate("radial/consistent.py has changed")
+    handler = signal.getsignal(signal.SIGTERM)
+    try:
+        with pytest.raises(SystemExit) as e:
+            _study.run(main)
+    finally:
+        signal.signal(signal.SIGTERM, handler)             # run() installs the study's own
+    assert e.value.code == 1
