@@ -28,12 +28,13 @@ COMPILED = True
 
 class Space:
     """Bases and quadrature data of one geometry (an isoparametric MeshTri2): `ub` the P2 vector
-    basis of the displacement increment and the velocity, `pb` the P1 basis of the pressure."""
+    basis of the displacement increment and the velocity, `pb` the P1 basis of the pressure
+    (built when first asked for: a step needs only its values at the points, `psi`, which are
+    the reference element's, and its numbering, the vertices, `pdofs`)."""
 
     def __init__(self, mesh, intorder=INTORDER):
         self.mesh = mesh
         self.ub = Basis(mesh, ElementVector(ElementTriP2()), intorder=intorder)
-        self.pb = self.ub.with_element(ElementTriP1())
         ub = self.ub
         xq = np.asarray(ub.global_coordinates())
         self.r = xq[0]                                            # (nel, nq)
@@ -52,9 +53,17 @@ class Space:
             V[:, j] = v
         self.B = B
         self.V = V                                                # values (2, nb, nel, nq)
-        self.psi = np.array([np.asarray(self.pb.basis[k][0]) for k in range(self.pb.Nbfun)])  # (3, nel, nq)
+        p1 = ElementTriP1()
+        self.psi = np.array([np.broadcast_to(p1.lbasis(ub.X, k)[0], (nel, nq)) for k in range(3)])  # (3, nel, nq)
         self.edofs = ub.element_dofs                              # (12, nel)
-        self.pdofs = self.pb.element_dofs                         # (3, nel)
+        self.pdofs = mesh.t                                       # (3, nel): P1 numbers the vertices
+
+    @property
+    def pb(self):
+        pb = self.__dict__.get("_pb")
+        if pb is None:
+            pb = self._pb = self.ub.with_element(ElementTriP1())
+        return pb
 
     @property
     def Bt(self):

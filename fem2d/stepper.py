@@ -579,22 +579,32 @@ class Simulation:
 
     # -- pieces of the residual --------------------------------------------------------------
     def _gravity_vector(self, space):
+        """The gravity load of a geometry, kept on its Space (a Newton step evaluates it at
+        every residual on the same mesh)."""
         su = self.setup
         if su.gravity == 0.0:
             return np.zeros(space.ub.N)
-        b = np.zeros((2,) + space.r.shape)
-        b[1] = su.material.density * su.gravity
-        return space.load_vector(b)
+        rg = su.material.density * su.gravity
+        cache = space.__dict__.setdefault("_gravity", {})
+        if rg not in cache:
+            b = np.zeros((2,) + space.r.shape)
+            b[1] = rg
+            cache[rg] = space.load_vector(b)
+        return cache[rg]
 
     def _loads(self, state, du, t, p1, hessians=True):
         """Pressure loads at the end-of-step geometry: residual part, Hessian blocks, d(V1)/du."""
         su = self.setup
-        X = dof_positions(state.space) + du
-        R = np.zeros(state.space.ub.N)
+        space = state.space
+        here = space.__dict__.get("_positions")        # kept: every residual of a step asks
+        if here is None:
+            here = space._positions = dof_positions(space)
+        X = here + du
+        R = np.zeros(space.ub.N)
         hess, W, dWcav = [], {}, None
         for name in state.pattern.names:
             rd, zd = state.pattern.pieces[name]
-            Wv, dW, Hrr, Hrz = volume_functional(X[rd], X[zd])
+            Wv, dW, *H = volume_functional(X[rd], X[zd], order=2 if hessians else 1)
             W[name] = Wv
             if su.gas and name == su.gas[0]:
                 p_load = p1
@@ -605,6 +615,7 @@ class Simulation:
             np.add.at(R, rd.ravel(), -p_load * dW[0].ravel())
             np.add.at(R, zd.ravel(), -p_load * dW[1].ravel())
             if hessians:
+                Hrr, Hrz = H
                 nf = rd.shape[1]
                 H6 = np.zeros((6, 6, nf))
                 H6[:3, :3], H6[:3, 3:] = Hrr, Hrz

@@ -68,3 +68,14 @@ def test_compiled_contractions_are_the_einsum_sums(sim):
     for P, f in ((P1, f1), (P2, f2)):
         ref = np.einsum("ajeq,aeq,eq->je", sp_.B, P, sp_.w)
         assert f.shape == (12, nel) and np.abs(f - ref).max() < 1e-13 * np.abs(ref).max()
+
+
+def test_pressure_values_and_numbering_are_skfems(sim):
+    """Space.psi and Space.pdofs (taken from the reference element and the vertices, without
+    building the P1 basis) are what skfem's P1 basis of the same geometry gives."""
+    sp_ = sim.state.space
+    from skfem import ElementTriP1
+    pb = sp_.ub.with_element(ElementTriP1())
+    assert np.array_equal(sp_.pdofs, pb.element_dofs)
+    assert np.array_equal(sp_.psi, np.array([np.asarray(pb.basis[k][0]) for k in range(3)]))
+    assert sp_.pb.N == pb.N

@@ -1,0 +1,84 @@
+"""fem2d's wall time against the code of an earlier commit, for changes that leave the answers
+as they were (so that no switch of today's code can stand for the old one): the commit checked
+out in a temporary git worktree, then fresh processes of `fem2d.solve(scene, preset)` from that
+worktree and from this checkout, alternating, one round after another. A first round warms each
+side's numba cache and is not counted. Prints each run (wall time, steps, Newton iterations,
+R+ to all digits) and, per scene, the median ratio now / then; says so when any answer differs.
+
+    taskset -c 1 python benchmarks/fem2d_against_commit.py --commit 617c9dd [--scenes sand-404,schooner]
+                                                         [--preset coarse] [--rounds 4]
+
+The worktree is made in a temporary folder and removed at the end (also on Ctrl-C); nothing of
+this checkout is touched.
+"""
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+ONE = ("import json, sys\nimport fem2d\n"
+       "r = fem2d.solve(sys.argv[1], sys.argv[2], progress=False)\n"
+       "print(json.dumps(dict(wall=r.wall_time, steps=r.steps, newton=int(sum(r.history['newton'])), "
+       "R=repr(r.crater_radius))))\n")
+
+
+def one_run(where, scene, preset):
+    env = {**os.environ, "PYTHONPATH": str(where)}
+    out = subprocess.run([sys.executable, "-c", ONE, scene, preset], cwd=where, env=env, check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--commit", required=True)
+    ap.add_argument("--scenes", default="sand-404,schooner")
+    ap.add_argument("--preset", default="coarse")
+    ap.add_argument("--rounds", type=int, default=4)
+    a = ap.parse_args(argv)
+    if a.rounds < 1:
+        ap.error(f"--rounds {a.rounds}: give at least 1")
+    rev = subprocess.run(["git", "rev-parse", "--verify", "--quiet", f"{a.commit}^{{commit}}"], cwd=ROOT,
+                         capture_output=True, text=True)
+    if rev.returncode != 0:
+        ap.error(f"--commit {a.commit}: not a commit of this repository")
+    tmp = tempfile.mkdtemp(prefix="fem2d-then-")
+    then = Path(tmp) / "tree"
+    try:
+        subprocess.run(["git", "worktree", "add", "--detach", str(then), rev.stdout.strip()], cwd=ROOT, check=True,
+                       capture_output=True)
+        runs = {}
+        for rnd in range(a.rounds + 1):
+            for scene in a.scenes.split(","):
+                for side, where in (("then", then), ("now", ROOT)):
+                    r = one_run(where, scene, a.preset)
+                    counted = rnd > 0
+                    print(f"round {rnd}{'' if counted else ' (warm-up)'} {scene} {side}: {r['wall']:.2f} s, "
+                          f"{r['steps']} steps, {r['newton']} Newton, R+ {r['R']}", flush=True)
+                    if counted:
+                        runs.setdefault((scene, side), []).append(r)
+        print(f"\n| scene, {a.preset} | {a.commit} [s] | now [s] | median ratio | same answers |\n|---|---|---|---|---|")
+        for scene in a.scenes.split(","):
+            t, n = runs[(scene, "then")], runs[(scene, "now")]
+            same = all((x["steps"], x["newton"], x["R"]) == (t[0]["steps"], t[0]["newton"], t[0]["R"]) for x in t + n)
+            mt, mn = statistics.median(x["wall"] for x in t), statistics.median(x["wall"] for x in n)
+            walls = [", ".join(f"{x['wall']:.2f}" for x in side) for side in (t, n)]
+            print(f"| {scene} | {walls[0]} | {walls[1]} | {mn / mt:.2f} ({mn:.2f} / {mt:.2f}) | "
+                  f"{'yes' if same else 'NO: the paths differ'} |")
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    finally:
+        subprocess.run(["git", "worktree", "remove", "--force", str(then)], cwd=ROOT, capture_output=True)
+        shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
