@@ -14,7 +14,10 @@ docs/verification.md. The codes:
 
 The three are today's code with those switches, so each has what no switch undoes: since
 6deeccd the line search's fix (its last step, x + dx/16, with the evaluation of that iterate),
-which moves every code's Newton path (docs/performance.md).
+which moves every code's Newton path (docs/performance.md), and since 868d3e7 what a residual
+repeated on the same geometry is kept (the same answers to all digits; every code is faster by
+it, so the ratios against "before" are a little larger than against the code of e1f1e8d itself:
+benchmarks/fem2d_against_commit.py measures the change against the commit before it).
 
     python benchmarks/fem2d_speed.py [--scenes sand-404,schooner] [--resolutions coarse,medium]
                                      [--codes before,12-17,anderson,now]
