@@ -773,13 +773,15 @@ def _interp_profile(a, b, s, H, label):
 
 
 def _frame(state):
-    """The fields of a state for a VTK frame (copied)."""
+    """The fields of a state for a VTK frame (copied); per element: tau the mean sqrt(J2), s the
+    mean stress deviator (Mandel: rr, zz, tt, sqrt 2 rz; not written to the VTK files), gp the
+    plastic strain, yielding the fraction of the points at yield."""
     space = state.space
     s2 = np.einsum("ieq,ieq->eq", state.s, state.s)
     return dict(time=state.t, doflocs=space.mesh.doflocs.copy(), t=space.mesh.t.copy(),
                 ub_nodal=space.ub.nodal_dofs.copy(), ub_facet=space.ub.facet_dofs.copy(), v=state.v.copy(),
-                X0=state.X0.copy(), p=state.p.copy(), tau=np.sqrt(s2 / 2).mean(axis=1), gp=state.gp.mean(axis=1),
-                yielding=state.yielding.mean(axis=1))
+                X0=state.X0.copy(), p=state.p.copy(), tau=np.sqrt(s2 / 2).mean(axis=1), s=state.s.mean(axis=2),
+                gp=state.gp.mean(axis=1), yielding=state.yielding.mean(axis=1))
 
 
 def _remesh(sim, spec, preset):

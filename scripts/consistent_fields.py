@@ -12,6 +12,14 @@ radial momentum balance that (C6) leaves out of the pressure, the inter-ray forc
 without feeding it back; and each ray's flux Q in both (the variant's P / (rho K), fem2d's v_r r^2).
 (docs/data/consistent-fields.json and -rise.json were written before the flux rows were added.)
 
+The inter-ray shear ("shear" rows, added 2026-12-22): at the half nodes' points (between two
+rays, at the mean of their initial r^3) the variant's tau against fem2d's tau_r_theta, the shear
+of its stress deviator on the ray planes about the charge centre (the element's mean deviator,
+rotated into the ray's frame); per half node the integral T = int tau dr / r of (C5) with the
+variant's quadrature (the inter-ray force is the divergence of sin(theta) T), |tau| / Y (Y the
+yield stress c + k p: the variant's half node's, fem2d's with its pressure at the point) and
+tau^2 / J2, the shear's share of the deviator (fem2d's J2 from its element's mean deviator).
+
     python scripts/consistent_fields.py [--out docs/data/consistent-fields.json]
     python scripts/consistent_fields.py --match rise --out docs/data/consistent-fields-rise.json
 """
@@ -98,6 +106,29 @@ def fem_at(frame, H, x0, z0):
     return p, J, yl
 
 
+def fem_deviator_at(frame, x0, z0):
+    """fem2d's stress deviator (the element's mean, Mandel: rr, zz, tt, sqrt 2 rz; (4, npts)) at the
+    material points whose initial position is (x0, z0); NaN outside the mesh."""
+    import matplotlib.tri as mtri
+    nv = frame["doflocs"].shape[1] - frame["ub_facet"].shape[1]
+    nd = frame["ub_nodal"]
+    X0 = frame["X0"]
+    tri = mtri.Triangulation(X0[nd[0]][:nv], X0[nd[1]][:nv], frame["t"].T)
+    e = tri.get_trifinder()(x0, z0)
+    return np.where(e >= 0, frame["s"][:, np.maximum(e, 0)], np.nan)
+
+
+def ray_frame_shear(sdev, theta):
+    """The shear s_r_theta and the normal mode s : e_n (e_n = diag(-2, 1, 1) / sqrt 6 in r, theta,
+    phi) of a Mandel deviator (rr, zz, tt, sqrt 2 rz in the cylinder's r, z) on the ray at angle
+    theta from the upward axis about the charge centre: e_r = (sin, cos), e_theta = (cos, -sin)."""
+    srr, szz, srz = sdev[0], sdev[1], sdev[3] / math.sqrt(2.0)
+    sn, cs = np.sin(theta), np.cos(theta)
+    tau = sn * cs * (srr - szz) + (cs * cs - sn * sn) * srz
+    s_rad = sn * sn * srr + 2.0 * sn * cs * srz + cs * cs * szz
+    return tau, -3.0 * s_rad / math.sqrt(6.0)
+
+
 def fem_flux_at(frame, H, x0, z0):
     """fem2d's flux v_r r^2 about the charge centre at the material points whose initial position
     is (x0, z0) (the vertices' velocity and position, linear in each triangle; NaN outside)."""
@@ -132,6 +163,18 @@ def load_out(path, must_exist=False):
     return d
 
 
+def rounded(x, digits=5):
+    """x with every float to `digits` significant digits (the files stay a tenth of the size;
+    the tables print 2-4)."""
+    if isinstance(x, float):
+        return float(f"{x:.{digits}g}") if math.isfinite(x) else x
+    if isinstance(x, dict):
+        return {k: rounded(v, digits) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [rounded(v, digits) for v in x]
+    return x
+
+
 def save_out(path, out, probe=False):
     """Write the results whole (compare.outputs.atomic_write_text: a temporary file beside it and
     a rename, so that an interrupt leaves the last complete file). probe: only see that a file
@@ -144,7 +187,7 @@ def save_out(path, out, probe=False):
             raise StudyInputError(f"--out {path}: it cannot be written there ({e.strerror})") from None
         return
     try:
-        atomic_write_text(path, json.dumps(out, indent=1))
+        atomic_write_text(path, json.dumps(rounded(out), separators=(",", ":")))
     except OutputError as e:
         raise StudyInputError(f"--out {path}: {e}") from None
 
@@ -228,6 +271,41 @@ def main(argv=None):
             Q_var = s["P"] / (rays.rho * K)
             rows.append(dict(t=s["t"], band="flux", theta_deg=np.degrees(th).tolist(), Q_var=Q_var.tolist(),
                              Q_fem=Q_fem.tolist(), dc=rays.dc.tolist()))
+            # the inter-ray shear at the half nodes' points: the variant's tau against fem2d's tau_r_theta
+            N = n - 1
+            thh = 0.5 * (th[:N] + th[1:])
+            r3h0 = 0.5 * (cr.rinit3[:N] + cr.rinit3[1:])                     # (N, nq) initial r^3
+            r0h = np.cbrt(r3h0)
+            xh = np.maximum((r0h * np.sin(thh)[:, None]).ravel(), 1e-7 * H)
+            zh = (-H + r0h * np.cos(thh)[:, None]).ravel()
+            sd = fem_deviator_at(f, xh, zh)
+            tau_f, sn_f = (a_.reshape(N, nq) for a_ in ray_frame_shear(sd, np.repeat(thh, nq)))
+            J2_f = 0.5 * np.einsum("ip,ip->p", sd, sd).reshape(N, nq)
+            p_h = fem_at(f, H, xh, zh)[0].reshape(N, nq)
+            Y_f = np.maximum(c + k * p_h, 0.0)
+            tau_v = s["tau"][:N]
+            Y_v = 0.5 * (s["Yn"][:N] + s["Yn"][1:])
+            snt_v = np.sqrt(0.5 * (s["sn"][:N] ** 2 + s["sn"][1:] ** 2))   # the partner of the shear return
+            J2_v = 0.5 * snt_v ** 2 + tau_v ** 2
+            r3h = 0.5 * (s["rq"][:N] ** 3 + s["rq"][1:] ** 3)                # the half nodes' r^3 now
+            wt = cr.Wh[:N] / r3h                                              # int dr / r of each point
+            ok = np.isfinite(tau_f) & np.isfinite(Y_f)
+            wv = cr.vol_h[:N] * ok
+            wsum = np.maximum(wv.sum(axis=1), 1e-300)
+
+            def hmean(x):
+                return (np.nansum(wv * np.where(ok, x, 0.0), axis=1) / wsum).tolist()
+            with np.errstate(invalid="ignore", divide="ignore"):
+                rows.append(dict(
+                    t=s["t"], band="shear", theta_deg=np.degrees(thh).tolist(),
+                    T_var=np.sum(wt * tau_v, axis=1).tolist(),
+                    T_fem=np.nansum(wt * np.where(ok, tau_f, 0.0), axis=1).tolist(),
+                    complete=ok.all(axis=1).tolist(),
+                    tauY_var=hmean(np.abs(tau_v) / np.where(Y_v > 0, Y_v, np.nan)),
+                    tauY_fem=hmean(np.abs(tau_f) / np.where(Y_f > 0, Y_f, np.nan)),
+                    share_var=hmean(tau_v ** 2 / np.where(J2_v > 0, J2_v, np.nan)),
+                    share_fem=hmean(tau_f ** 2 / np.where(J2_f > 0, J2_f, np.nan)),
+                    sn_var=hmean(0.5 * (s["sn"][:N] + s["sn"][1:])), sn_fem=hmean(sn_f)))
             # the innermost point of some rays near the axis: where the excess of p forms
             pick = [i for i in (0, 2, 4, 6, 8, 10, 12, 16, 20, 30, 45, 60) if i < n - 1]
             rows.append(dict(t=s["t"], band="inner points", ray=pick, theta_deg=np.degrees(th[pick]).tolist(),
@@ -254,7 +332,7 @@ def report(kk, d):
           "fem2d yielding |\n|---|---|---|---|---|---|---|---|---|---|")
     bands = {}
     for r in d["rows"]:
-        if r["band"] in ("axis", "inner points", "flux"):
+        if r["band"] in ("axis", "inner points", "flux", "shear"):
             continue
         a, b = r["p_var"] / r["p_fem"], (r["p_var"] + r["dp_share"]) / r["p_fem"]
         bands.setdefault(r["band"], []).append((abs(a - 1), abs(b - 1)))
@@ -277,6 +355,21 @@ def report(kk, d):
             print(f"t = {r['t']:.4g} s, the flux: in all, variant / fem2d {total:.2f}; Q / Q on the axis, "
                   "variant / fem2d: " + ", ".join(f"{th[i]:.0f} deg {qv[i] / qv[0]:.2f} / {qf[i] / qf[0]:.2f}"
                                                    for i in picks))
+    for r in d["rows"]:
+        if r["band"] == "shear":
+            th = np.array(r["theta_deg"])
+            Tv, Tf = np.array(r["T_var"]), np.array(r["T_fem"])
+            picks = [int(np.argmin(abs(th - a))) for a in (5, 15, 30, 45, 60, 75)]
+            print(f"t = {r['t']:.4g} s, the inter-ray shear, variant / fem2d: " + "; ".join(
+                f"{th[i]:.0f} deg T {Tv[i]:.3g} / {Tf[i]:.3g}, |tau|/Y {r['tauY_var'][i]:.2f} / {r['tauY_fem'][i]:.2f}, "
+                f"tau^2/J2 {r['share_var'][i]:.2f} / {r['share_fem'][i]:.2f}, sigma_n {r['sn_var'][i]:.3g} / "
+                f"{r['sn_fem'][i]:.3g}" for i in picks))
+            for lo, hi in ((0.0, 30.0), (30.0, 60.0), (60.0, 85.0)):
+                m = (th >= lo) & (th < hi) & np.array(r["complete"])
+                if m.any():
+                    print(f"    {lo:g}-{hi:g} deg: sum |T| variant / fem2d {np.abs(Tv[m]).sum() / np.abs(Tf[m]).sum():.2f}, "
+                          f"mean |tau|/Y {np.mean(np.array(r['tauY_var'])[m]):.2f} / {np.mean(np.array(r['tauY_fem'])[m]):.2f}, "
+                          f"mean tau^2/J2 {np.mean(np.array(r['share_var'])[m]):.2f} / {np.mean(np.array(r['share_fem'])[m]):.2f}")
     for band, xs in bands.items():
         x = np.array(xs)
         print(f"theta {band} deg: mean |p / p_fem2d - 1| {x[:, 0].mean():.0%} as the variant has it, "

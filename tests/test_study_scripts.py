@@ -86,3 +86,26 @@ def test_a_patch_that_no_longer_applies_is_one_line(tmp_path, monkeypatch):
     finally:
         signal.signal(signal.SIGTERM, handler)             # run() installs the study's own
     assert e.value.code == 1
+
+
+def test_the_ray_frame_shear_of_a_deviator_built_in_the_ray_frame():
+    """consistent_fields.ray_frame_shear, which reads fem2d's tau_r_theta and normal mode for the
+    inter-ray shear study: a deviator made of a known shear and normal mode on the ray at angle
+    theta, written in the cylinder's (r, z, hoop) Mandel form, gives them back; a rotation by the
+    wrong angle does not."""
+    sys.path.insert(0, str(SCRIPTS))
+    try:
+        from consistent_fields import ray_frame_shear
+    finally:
+        sys.path.remove(str(SCRIPTS))
+    import numpy as np
+    for theta, tau, sn in ((0.0, 1.5, -2.0), (0.7, 3.0, 1.0), (1.4, -0.8, 4.0)):
+        er, et = np.array([np.sin(theta), np.cos(theta)]), np.array([np.cos(theta), -np.sin(theta)])
+        # e_n = diag(-2, 1, 1) / sqrt 6 in (r, theta, phi): s_rr = -2 sn / sqrt 6, s_tt = s_pp = sn / sqrt 6
+        a = sn / np.sqrt(6.0)
+        S = tau * (np.outer(er, et) + np.outer(et, er)) - 2.0 * a * np.outer(er, er) + a * np.outer(et, et)
+        mandel = np.array([S[0, 0], S[1, 1], a, np.sqrt(2.0) * S[0, 1]])
+        got_tau, got_sn = ray_frame_shear(mandel, theta)
+        assert abs(got_tau - tau) < 1e-12 and abs(got_sn - sn) < 1e-12
+        if abs(tau) > 0:
+            assert abs(ray_frame_shear(mandel, theta + 0.2)[0] - tau) > 1e-3
