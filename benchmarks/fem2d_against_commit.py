@@ -6,7 +6,7 @@ side's numba cache and is not counted. Prints each run (wall time, steps, Newton
 R+ to all digits) and, per scene, the median ratio now / then; says so when any answer differs.
 
     taskset -c 1 python benchmarks/fem2d_against_commit.py --commit 617c9dd [--scenes sand-404,schooner]
-                                                         [--preset coarse] [--rounds 4]
+                                                         [--preset coarse] [--rounds 4] [--warm-preset coarse]
 
 The worktree is made in a temporary folder and removed at the end (also on Ctrl-C); nothing of
 this checkout is touched.
@@ -41,6 +41,9 @@ def main(argv=None):
     ap.add_argument("--scenes", default="sand-404,schooner")
     ap.add_argument("--preset", default="coarse")
     ap.add_argument("--rounds", type=int, default=4)
+    ap.add_argument("--warm-preset", default=None,
+                    help="the preset of the warm-up round (default: --preset; coarse warms the cache as well in a "
+                         "fraction of a medium or fine run's time)")
     a = ap.parse_args(argv)
     if a.rounds < 1:
         ap.error(f"--rounds {a.rounds}: give at least 1")
@@ -57,9 +60,10 @@ def main(argv=None):
         for rnd in range(a.rounds + 1):
             for scene in a.scenes.split(","):
                 for side, where in (("then", then), ("now", ROOT)):
-                    r = one_run(where, scene, a.preset)
                     counted = rnd > 0
-                    print(f"round {rnd}{'' if counted else ' (warm-up)'} {scene} {side}: {r['wall']:.2f} s, "
+                    preset = a.preset if counted else (a.warm_preset or a.preset)
+                    r = one_run(where, scene, preset)
+                    print(f"round {rnd}{'' if counted else ' (warm-up)'} {scene} {preset} {side}: {r['wall']:.2f} s, "
                           f"{r['steps']} steps, {r['newton']} Newton, R+ {r['R']}", flush=True)
                     if counted:
                         runs.setdefault((scene, side), []).append(r)

@@ -22,6 +22,7 @@ tau^2 / J2, the shear's share of the deviator (fem2d's J2 from its element's mea
 
     python scripts/consistent_fields.py [--out docs/data/consistent-fields.json]
     python scripts/consistent_fields.py --match rise --out docs/data/consistent-fields-rise.json
+    python scripts/consistent_fields.py ... --fractions 0.05,0.1,0.15,0.2   # other snapshots (default 0.2,0.4,0.6,0.8)
 """
 import argparse
 import json
@@ -75,6 +76,17 @@ def variant_snapshots(scene, fractions):
     for snap in snaps:
         snap["rise"] = float(np.interp(snap["t"], h["time"], h["apex_rise"]))
     return res, keep["cr"], snaps
+
+
+def fractions_of(text):
+    """--fractions: increasing numbers in (0, 1), comma-separated."""
+    try:
+        out = [float(x) for x in text.split(",")]
+    except ValueError:
+        out = None
+    if not out or any(not 0.0 < x < 1.0 for x in out) or any(b <= a for a, b in zip(out, out[1:])):
+        raise StudyInputError(f"--fractions = {text!r}: it must be increasing numbers between 0 and 1, comma-separated")
+    return out
 
 
 def first_time_at(times, rises, rise):
@@ -199,7 +211,10 @@ def main(argv=None):
     ap.add_argument("--report", action="store_true", help="print the tables of --out without running")
     ap.add_argument("--match", choices=("time", "rise"), default="time",
                     help="compare at the same time (default) or at the same apex rise (fem2d run twice)")
+    ap.add_argument("--fractions", default=",".join(f"{f:g}" for f in FRACTIONS),
+                    help="the snapshots, as fractions of the variant's end time, comma-separated (default %(default)s)")
     a = ap.parse_args(argv)
+    fractions = fractions_of(a.fractions)
     if a.report:
         for kk, d in load_out(a.out, must_exist=True).items():
             report(kk, d)
@@ -214,7 +229,7 @@ def main(argv=None):
         kk = key(base, H, k)
         scene = scene_of(base, H, k).replace(**{"model.variant": "consistent"})
         c = scene.values["medium.cohesion"]
-        res, cr, snaps = variant_snapshots(scene, FRACTIONS)
+        res, cr, snaps = variant_snapshots(scene, fractions)
         rays = RaySet.build(scene, CELLS, "uniform")
         t0 = time.perf_counter()
         if a.match == "rise":                          # fem2d's times at the variant's apex rises
@@ -290,11 +305,14 @@ def main(argv=None):
             r3h = 0.5 * (s["rq"][:N] ** 3 + s["rq"][1:] ** 3)                # the half nodes' r^3 now
             wt = cr.Wh[:N] / r3h                                              # int dr / r of each point
             ok = np.isfinite(tau_f) & np.isfinite(Y_f)
-            wv = cr.vol_h[:N] * ok
-            wsum = np.maximum(wv.sum(axis=1), 1e-300)
 
             def hmean(x):
-                return (np.nansum(wv * np.where(ok, x, 0.0), axis=1) / wsum).tolist()
+                """The volume-weighted mean over each half node's points where x is defined (a zero
+                Y or J2 leaves the point out, rather than counting it as zero)."""
+                w_ = cr.vol_h[:N] * (ok & np.isfinite(x))
+                ws = w_.sum(axis=1)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    return np.where(ws > 0, np.nansum(w_ * np.where(w_ > 0, x, 0.0), axis=1) / ws, np.nan).tolist()
             with np.errstate(invalid="ignore", divide="ignore"):
                 rows.append(dict(
                     t=s["t"], band="shear", theta_deg=np.degrees(thh).tolist(),
@@ -364,12 +382,19 @@ def report(kk, d):
                 f"{th[i]:.0f} deg T {Tv[i]:.3g} / {Tf[i]:.3g}, |tau|/Y {r['tauY_var'][i]:.2f} / {r['tauY_fem'][i]:.2f}, "
                 f"tau^2/J2 {r['share_var'][i]:.2f} / {r['share_fem'][i]:.2f}, sigma_n {r['sn_var'][i]:.3g} / "
                 f"{r['sn_fem'][i]:.3g}" for i in picks))
+            sw = np.sin(np.radians(th))             # a half node's solid angle (uniform grid)
+
+            def band(key, m):
+                x = np.array(r[key], float)
+                g = m & np.isfinite(x)
+                return np.sum(sw[g] * x[g]) / np.sum(sw[g]) if g.any() else float("nan")
             for lo, hi in ((0.0, 30.0), (30.0, 60.0), (60.0, 85.0)):
                 m = (th >= lo) & (th < hi) & np.array(r["complete"])
                 if m.any():
-                    print(f"    {lo:g}-{hi:g} deg: sum |T| variant / fem2d {np.abs(Tv[m]).sum() / np.abs(Tf[m]).sum():.2f}, "
-                          f"mean |tau|/Y {np.mean(np.array(r['tauY_var'])[m]):.2f} / {np.mean(np.array(r['tauY_fem'])[m]):.2f}, "
-                          f"mean tau^2/J2 {np.mean(np.array(r['share_var'])[m]):.2f} / {np.mean(np.array(r['share_fem'])[m]):.2f}")
+                    print(f"    {lo:g}-{hi:g} deg: sum sin(theta) |T| variant / fem2d "
+                          f"{np.sum(sw[m] * np.abs(Tv[m])) / np.sum(sw[m] * np.abs(Tf[m])):.2f}, "
+                          f"mean |tau|/Y {band('tauY_var', m):.2f} / {band('tauY_fem', m):.2f}, "
+                          f"mean tau^2/J2 {band('share_var', m):.2f} / {band('share_fem', m):.2f}")
     for band, xs in bands.items():
         x = np.array(xs)
         print(f"theta {band} deg: mean |p / p_fem2d - 1| {x[:, 0].mean():.0%} as the variant has it, "

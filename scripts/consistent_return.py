@@ -101,12 +101,13 @@ PATCHES = {False: [], True: RADIAL_RETURN, "co-located": RADIAL_RETURN + CO,
                             (ANCHOR, FUNCTION + ANCHOR)]}
 
 
-def fields(cases=(0, 1, 2), out=ROOT / "docs" / "data" / "consistent-fields-radial-return.json"):
+def fields(cases=(0, 1, 2), out=ROOT / "docs" / "data" / "consistent-fields-radial-return.json", extra=()):
     """consistent_fields.py --match rise in the patched copy (the radial return), then the cavity's
-    volume and gas pressure of both models at the matched rises."""
+    volume and gas pressure of both models at the matched rises. `extra`: more arguments of
+    consistent_fields.py (e.g. ("--fractions", "0.05,0.1"))."""
     with patched_package(RADIAL_RETURN) as (tmp, env):
         subprocess.run([sys.executable, str(ROOT / "scripts" / "consistent_fields.py"), "--match", "rise", "--cases",
-                        ",".join(map(str, cases)), "--out", str(out)], cwd=tmp, env=env, check=True)
+                        ",".join(map(str, cases)), "--out", str(out), *extra], cwd=tmp, env=env, check=True)
         picked = [CASES[i] for i in cases]
         subprocess.run([sys.executable, "-c", HISTORIES % (str(ROOT / "scripts"), str(out), picked)], cwd=tmp, env=env,
                        check=True)

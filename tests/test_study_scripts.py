@@ -24,6 +24,8 @@ def _run(args, cwd):
     (["consistent_share.py", "--forms", "99"], "--forms = '99'"),
     (["consistent_fields.py", "--report", "--out", "nothere.json"], "there is no such file to report"),
     (["consistent_fields.py", "--out", "nodir/x.json"], "it cannot be written there"),
+    (["consistent_fields.py", "--fractions", "0.5,0.2"], "--fractions = '0.5,0.2': it must be increasing"),
+    (["consistent_fields.py", "--fractions", "1.5"], "--fractions = '1.5'"),
 ])
 def test_a_bad_value_is_one_line_and_exit_2(tmp_path, args, says):
     r = _run(args, tmp_path)
