@@ -329,6 +329,16 @@ def main(argv=None):
             rows.append(dict(t=s["t"], band="inner points", ray=pick, theta_deg=np.degrees(th[pick]).tolist(),
                              p_var=pv.reshape(n, nq)[pick, 0].tolist(), p_fem=pf.reshape(n, nq)[pick, 0].tolist(),
                              sigma_n=s["sn"][pick, 0].tolist(), tau=s["tau"][pick, 0].tolist()))
+            # the rays nearest 30, 45 and 60 deg, point by point from the cavity to the ground: where
+            # along an off-axis ray the pressure departs (sigma_n of fem2d from its element's mean deviator)
+            sd_n = fem_deviator_at(f, x0, z0)
+            sn_fn = ray_frame_shear(sd_n, np.repeat(th, nq))[1].reshape(n, nq)
+            for deg in (30.0, 45.0, 60.0):
+                i = int(np.argmin(abs(np.degrees(th) - deg)))
+                rows.append(dict(t=s["t"], band="ray", theta_deg=float(np.degrees(th[i])), r=s["rq"][i].tolist(),
+                                 p_var=pv.reshape(n, nq)[i].tolist(), p_fem=pf.reshape(n, nq)[i].tolist(),
+                                 sn_var=s["sn"][i].tolist(), sn_fem=sn_fn[i].tolist(),
+                                 dp_share=dp.reshape(n, nq)[i].tolist()))
             # the axis ray, point by point
             rows.append(dict(t=s["t"], band="axis", r=s["rq"][0].tolist(), p_var=pv[:nq].tolist(),
                              p_fem=pf[:nq].tolist(), dp_share=dp[:nq].tolist(), dp_label=dpl[:nq].tolist(),
@@ -350,7 +360,7 @@ def report(kk, d):
           "fem2d yielding |\n|---|---|---|---|---|---|---|---|---|---|")
     bands = {}
     for r in d["rows"]:
-        if r["band"] in ("axis", "inner points", "flux", "shear"):
+        if r["band"] in ("axis", "inner points", "flux", "shear", "ray"):
             continue
         a, b = r["p_var"] / r["p_fem"], (r["p_var"] + r["dp_share"]) / r["p_fem"]
         bands.setdefault(r["band"], []).append((abs(a - 1), abs(b - 1)))
@@ -395,6 +405,14 @@ def report(kk, d):
                           f"{np.sum(sw[m] * np.abs(Tv[m])) / np.sum(sw[m] * np.abs(Tf[m])):.2f}, "
                           f"mean |tau|/Y {band('tauY_var', m):.2f} / {band('tauY_fem', m):.2f}, "
                           f"mean tau^2/J2 {band('share_var', m):.2f} / {band('share_fem', m):.2f}")
+    for r in d["rows"]:
+        if r["band"] == "ray":
+            pv_, pf_ = np.array(r["p_var"]), np.array(r["p_fem"])
+            pv_ = np.where(pv_ != 0, pv_, np.nan)          # a point at zero pressure: no ratio
+            print(f"t = {r['t']:.4g} s, the ray at {r['theta_deg']:.1f} deg from the cavity to the ground: "
+                  f"p variant / fem2d " + " ".join(f"{x:.2f}" for x in pv_ / pf_) + "; sigma_n variant / fem2d [Pa] "
+                  + " ".join(f"{a_:.3g}/{b_:.3g}" for a_, b_ in zip(r["sn_var"], r["sn_fem"]))
+                  + "; the left-out share / p variant " + " ".join(f"{x:+.2f}" for x in np.array(r["dp_share"]) / pv_))
     for band, xs in bands.items():
         x = np.array(xs)
         print(f"theta {band} deg: mean |p / p_fem2d - 1| {x[:, 0].mean():.0%} as the variant has it, "
