@@ -333,11 +333,17 @@ def main(argv=None):
             # along an off-axis ray the pressure departs (sigma_n of fem2d from its element's mean deviator)
             sd_n = fem_deviator_at(f, x0, z0)
             sn_fn = ray_frame_shear(sd_n, np.repeat(th, nq))[1].reshape(n, nq)
+            # sigma_rr = -p + s_rr, s_rr = -2 sigma_n / sqrt 6 (e_n = diag(-2, 1, 1) / sqrt 6); the
+            # variant's is -p2 at the ground by (C6), the continuum's ground carries sigma . e_z = -p2 e_z
+            srr_v = -pv.reshape(n, nq) - 2.0 * s["sn"] / math.sqrt(6.0)
+            srr_f = -pf.reshape(n, nq) - 2.0 * sn_fn / math.sqrt(6.0)
             for deg in (30.0, 45.0, 60.0):
                 i = int(np.argmin(abs(np.degrees(th) - deg)))
                 rows.append(dict(t=s["t"], band="ray", theta_deg=float(np.degrees(th[i])), r=s["rq"][i].tolist(),
                                  p_var=pv.reshape(n, nq)[i].tolist(), p_fem=pf.reshape(n, nq)[i].tolist(),
                                  sn_var=s["sn"][i].tolist(), sn_fem=sn_fn[i].tolist(),
+                                 srr_var=srr_v[i].tolist(), srr_fem=srr_f[i].tolist(),
+                                 p2=float(scene.values["ambient.pressure"]),
                                  dp_share=dp.reshape(n, nq)[i].tolist()))
             # the axis ray, point by point
             rows.append(dict(t=s["t"], band="axis", r=s["rq"][0].tolist(), p_var=pv[:nq].tolist(),
@@ -412,7 +418,10 @@ def report(kk, d):
             print(f"t = {r['t']:.4g} s, the ray at {r['theta_deg']:.1f} deg from the cavity to the ground: "
                   f"p variant / fem2d " + " ".join(f"{x:.2f}" for x in pv_ / pf_) + "; sigma_n variant / fem2d [Pa] "
                   + " ".join(f"{a_:.3g}/{b_:.3g}" for a_, b_ in zip(r["sn_var"], r["sn_fem"]))
-                  + "; the left-out share / p variant " + " ".join(f"{x:+.2f}" for x in np.array(r["dp_share"]) / pv_))
+                  + "; the left-out share / p variant " + " ".join(f"{x:+.2f}" for x in np.array(r["dp_share"]) / pv_)
+                  + ("; sigma_rr + p2 variant / fem2d [Pa] " + " ".join(
+                      f"{a_ + r['p2']:.3g}/{b_ + r['p2']:.3g}" for a_, b_ in zip(r["srr_var"], r["srr_fem"]))
+                     if "srr_var" in r else ""))
     for band, xs in bands.items():
         x = np.array(xs)
         print(f"theta {band} deg: mean |p / p_fem2d - 1| {x[:, 0].mean():.0%} as the variant has it, "
