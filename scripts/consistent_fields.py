@@ -329,7 +329,7 @@ def main(argv=None):
             rows.append(dict(t=s["t"], band="inner points", ray=pick, theta_deg=np.degrees(th[pick]).tolist(),
                              p_var=pv.reshape(n, nq)[pick, 0].tolist(), p_fem=pf.reshape(n, nq)[pick, 0].tolist(),
                              sigma_n=s["sn"][pick, 0].tolist(), tau=s["tau"][pick, 0].tolist()))
-            # the rays nearest 30, 45 and 60 deg, point by point from the cavity to the ground: where
+            # the rays nearest 30, 45, 50, ..., 75 deg, point by point from the cavity to the ground: where
             # along an off-axis ray the pressure departs (sigma_n of fem2d from its element's mean deviator)
             sd_n = fem_deviator_at(f, x0, z0)
             sn_fn = ray_frame_shear(sd_n, np.repeat(th, nq))[1].reshape(n, nq)
@@ -337,7 +337,7 @@ def main(argv=None):
             # variant's is -p2 at the ground by (C6), the continuum's ground carries sigma . e_z = -p2 e_z
             srr_v = -pv.reshape(n, nq) - 2.0 * s["sn"] / math.sqrt(6.0)
             srr_f = -pf.reshape(n, nq) - 2.0 * sn_fn / math.sqrt(6.0)
-            for deg in (30.0, 45.0, 60.0):
+            for deg in (30.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0):
                 i = int(np.argmin(abs(np.degrees(th) - deg)))
                 rows.append(dict(t=s["t"], band="ray", theta_deg=float(np.degrees(th[i])), r=s["rq"][i].tolist(),
                                  p_var=pv.reshape(n, nq)[i].tolist(), p_fem=pf.reshape(n, nq)[i].tolist(),
