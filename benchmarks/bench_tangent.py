@@ -3,6 +3,9 @@ its tangent, and the element stiffness int B^T A B r dA, on the first state of t
 dome stage (a displacement increment of 1 mm of noise, so that the material and the geometry
 terms are all exercised).
 
+Also what a residual no longer repeats on the same geometry (the gravity load, built once a
+Space since 2026-12-22) and the P1 basis that a new geometry's Space no longer builds.
+
 Baselines measured in the same run: the element stiffness as the single einsum
 "ajeq,abeq,bkeq,eq->jke" (which fem2d used before 82cdf86) against `Space.stiffness_local`
 (batched matmuls on element-major copies), with the largest difference of the two; and a
@@ -91,6 +94,20 @@ def main(argv=None):
     print(f"g-vectors, einsum {t_g0 * 1e3:.3f} ms, compiled {t_g1 * 1e3:.3f} ms ({t_g0 / t_g1:.1f} x; difference {dg:.1e})")
     print(f"element forces of two fields, einsum {t_f0 * 1e3:.3f} ms, compiled {t_f1 * 1e3:.3f} ms "
           f"({t_f0 / t_f1:.1f} x; difference {df:.1e})")
+
+    # what a residual no longer repeats on the same geometry (2026-12-22): the gravity load
+    # (now kept on the Space) and, of a new geometry's Space, the P1 basis (now built on demand)
+    from skfem import ElementTriP1
+    from fem2d.assembly import Space
+    from fem2d.stepper import moved_mesh
+    b = np.zeros((2,) + sp_.r.shape)
+    b[1] = mat.density * setup.gravity
+    t_gr, _ = median_time(lambda: sp_.load_vector(b), a.repeat)
+    mm = moved_mesh(sp_, du)
+    t_sp, _ = median_time(lambda: Space(mm), a.repeat)
+    t_p1, _ = median_time(lambda: sp_.ub.with_element(ElementTriP1()), a.repeat)
+    print(f"the gravity load built: {t_gr * 1e3:.3f} ms (of a residual's {t_res * 1e3:.3f} ms); a new geometry's "
+          f"Space {t_sp * 1e3:.3f} ms; the P1 basis it no longer builds {t_p1 * 1e3:.3f} ms")
 
 if __name__ == "__main__":
     main()

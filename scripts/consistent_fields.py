@@ -102,32 +102,36 @@ def first_time_at(times, rises, rise):
     return float(times[k - 1] + f * (times[k] - times[k - 1]))
 
 
-def fem_at(frame, H, x0, z0):
-    """fem2d's pressure (P1, barycentric) and sqrt(J2) and yielding fraction (the element's
-    mean) at the material points whose initial position is (x0, z0); NaN outside the mesh."""
+def initial_triangulation(frame):
+    """fem2d's mesh of a frame as vertex triangles in the initial configuration X0 (where the
+    variant's material points are located by their initial position), and the vertex count."""
     import matplotlib.tri as mtri
     nv = frame["doflocs"].shape[1] - frame["ub_facet"].shape[1]
     nd = frame["ub_nodal"]
     X0 = frame["X0"]
-    tri = mtri.Triangulation(X0[nd[0]][:nv], X0[nd[1]][:nv], frame["t"].T)
-    p = mtri.LinearTriInterpolator(tri, frame["p"][:nv])(x0, z0).filled(np.nan)
+    return mtri.Triangulation(X0[nd[0]][:nv], X0[nd[1]][:nv], frame["t"].T), nv
+
+
+def element_values_at(frame, tri, key, x0, z0):
+    """A per-element field of a frame (the last axis the elements) at the points (x0, z0) of
+    the initial configuration; NaN outside the mesh."""
     e = tri.get_trifinder()(x0, z0)
-    inside = e >= 0
-    J = np.where(inside, frame["tau"][np.maximum(e, 0)], np.nan)
-    yl = np.where(inside, frame["yielding"][np.maximum(e, 0)], np.nan)
-    return p, J, yl
+    return np.where(e >= 0, frame[key][..., np.maximum(e, 0)], np.nan)
+
+
+def fem_at(frame, H, x0, z0):
+    """fem2d's pressure (P1, barycentric) and sqrt(J2) and yielding fraction (the element's
+    mean) at the material points whose initial position is (x0, z0); NaN outside the mesh."""
+    import matplotlib.tri as mtri
+    tri, nv = initial_triangulation(frame)
+    p = mtri.LinearTriInterpolator(tri, frame["p"][:nv])(x0, z0).filled(np.nan)
+    return p, element_values_at(frame, tri, "tau", x0, z0), element_values_at(frame, tri, "yielding", x0, z0)
 
 
 def fem_deviator_at(frame, x0, z0):
     """fem2d's stress deviator (the element's mean, Mandel: rr, zz, tt, sqrt 2 rz; (4, npts)) at the
     material points whose initial position is (x0, z0); NaN outside the mesh."""
-    import matplotlib.tri as mtri
-    nv = frame["doflocs"].shape[1] - frame["ub_facet"].shape[1]
-    nd = frame["ub_nodal"]
-    X0 = frame["X0"]
-    tri = mtri.Triangulation(X0[nd[0]][:nv], X0[nd[1]][:nv], frame["t"].T)
-    e = tri.get_trifinder()(x0, z0)
-    return np.where(e >= 0, frame["s"][:, np.maximum(e, 0)], np.nan)
+    return element_values_at(frame, initial_triangulation(frame)[0], "s", x0, z0)
 
 
 def ray_frame_shear(sdev, theta):
@@ -145,10 +149,8 @@ def fem_flux_at(frame, H, x0, z0):
     """fem2d's flux v_r r^2 about the charge centre at the material points whose initial position
     is (x0, z0) (the vertices' velocity and position, linear in each triangle; NaN outside)."""
     import matplotlib.tri as mtri
-    nv = frame["doflocs"].shape[1] - frame["ub_facet"].shape[1]
-    nd = frame["ub_nodal"]
-    X0, v = frame["X0"], frame["v"]
-    tri = mtri.Triangulation(X0[nd[0]][:nv], X0[nd[1]][:nv], frame["t"].T)
+    tri, nv = initial_triangulation(frame)
+    nd, v = frame["ub_nodal"], frame["v"]
 
     def at(values):
         return mtri.LinearTriInterpolator(tri, values)(x0, z0).filled(np.nan)

@@ -1,0 +1,62 @@
+"""benchmarks/fem2d_against_commit.py as a user meets it: a bad value is one line and exit 2 with
+nothing made; a real Ctrl-C (SIGINT to its process group, as a terminal sends it) while it runs
+ends with 130 and one line, the temporary git worktree and its folder gone."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPT = ROOT / "benchmarks" / "fem2d_against_commit.py"
+
+
+def _git_repo():
+    return subprocess.run(["git", "rev-parse", "--git-dir"], cwd=ROOT, capture_output=True).returncode == 0
+
+
+def _worktrees():
+    return subprocess.run(["git", "worktree", "list"], cwd=ROOT, capture_output=True, text=True).stdout
+
+
+pytestmark = pytest.mark.skipif(not _git_repo(), reason="needs the project as a git checkout")
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--commit", "no-such-commit"], "--commit = 'no-such-commit': not a commit"),
+    (["--commit", "HEAD", "--scenes", "nonsense"], "--scenes: nonsense: no shipped scene"),
+    (["--commit", "HEAD", "--preset", "huge"], "--preset = 'huge': allowed are coarse, medium, fine"),
+    (["--commit", "HEAD", "--rounds", "0"], "--rounds = 0: give at least 1"),
+])
+def test_a_bad_value_is_one_line_and_exit_2(tmp_path, args, says):
+    before = _worktrees()
+    r = subprocess.run([sys.executable, str(SCRIPT), *args], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=120, env={**os.environ, "TMPDIR": str(tmp_path)})
+    assert r.returncode == 2, r.stderr
+    assert says in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == [] and _worktrees() == before
+
+
+def test_ctrl_c_ends_with_130_and_removes_the_worktree(tmp_path):
+    before = _worktrees()
+    p = subprocess.Popen([sys.executable, str(SCRIPT), "--commit", "HEAD", "--scenes", "sand-404", "--rounds", "1"],
+                         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         env={**os.environ, "TMPDIR": str(tmp_path)}, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not list(tmp_path.glob("fem2d-then-*/tree")) and time.monotonic() < deadline and p.poll() is None:
+            time.sleep(0.1)
+        assert list(tmp_path.glob("fem2d-then-*/tree")), "the worktree never appeared"
+        assert "fem2d-then-" in _worktrees()
+        time.sleep(1.5)                               # the first run under way
+        os.killpg(p.pid, signal.SIGINT)
+        out, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    assert p.returncode == 130, err
+    assert err.strip() == "fem2d_against_commit.py: interrupted", err
+    assert list(tmp_path.glob("fem2d-then-*")) == [] and _worktrees() == before
