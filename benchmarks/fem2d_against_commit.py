@@ -7,6 +7,15 @@ R+ to all digits) and, per scene, the median ratio now / then; says so when any 
 
     taskset -c 1 python benchmarks/fem2d_against_commit.py --commit 617c9dd [--scenes sand-404,schooner]
                                                          [--preset coarse] [--rounds 4] [--warm-preset coarse]
+    python benchmarks/fem2d_against_commit.py --commit e1f1e8d --scenes schooner --preset fine --rounds 1 \
+        --warm-preset coarse --side-by-side --stop-then-after 3
+
+--side-by-side runs the two sides of a round at the same time, each pinned to a core of its own
+(the cores swap every round), for runs too long to take one after the other; both then share the
+machine's memory and caches alike. --stop-then-after F (with --side-by-side) stops the earlier
+commit's run once it has taken F times as long as today's, and reports it as a bound: "> X s"
+and the ratio "< Y / X" (both the wall times of the processes, import included). That is how a
+goal such as "3 x faster" is settled without waiting for a baseline that takes hours.
 
 The worktree is made in a temporary folder and removed at the end (also on Ctrl-C and SIGTERM:
 130 and 143, one line, through scripts/_study.run); nothing of this checkout is touched. A bad
@@ -21,6 +30,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -32,15 +42,65 @@ ONE = ("import json, sys\nimport fem2d\n"
        "R=repr(r.crater_radius))))\n")
 
 
-def one_run(where, scene, preset):
+def start(where, scene, preset, cpu=None):
+    """A fresh process of ONE in `where` (pinned to `cpu` when given), its output to temporary files."""
     env = {**os.environ, "PYTHONPATH": str(where)}
-    r = subprocess.run([sys.executable, "-c", ONE, scene, preset], cwd=where, env=env, capture_output=True, text=True)
-    if r.returncode != 0:
-        if r.returncode in (-2, 130):             # the child took the Ctrl-C too
+    out, err = tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")
+    pin = None if cpu is None else (lambda: os.sched_setaffinity(0, {cpu}))
+    p = subprocess.Popen([sys.executable, "-c", ONE, scene, preset], cwd=where, env=env, stdout=out, stderr=err,
+                         text=True, preexec_fn=pin)
+    p.files, p.t0, p.what = (out, err), time.monotonic(), (scene, preset, where)
+    return p
+
+
+def finish(p):
+    """The result of a process of start() that has ended: its JSON line, and "elapsed", its wall
+    time as this process saw it (import included)."""
+    elapsed = time.monotonic() - p.t0
+    out, err = p.files
+    out.seek(0), err.seek(0)
+    stdout, stderr = out.read(), err.read()
+    out.close(), err.close()
+    scene, preset, where = p.what
+    if p.returncode != 0:
+        if p.returncode in (-2, 130):             # the child took the Ctrl-C too
             raise KeyboardInterrupt
-        last = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else f"exit status {r.returncode}"
+        last = stderr.strip().splitlines()[-1] if stderr.strip() else f"exit status {p.returncode}"
         sys.exit(f"{Path(sys.argv[0]).name}: fem2d.solve({scene!r}, {preset!r}) failed in {where}: {last}")
-    return json.loads(r.stdout.strip().splitlines()[-1])
+    return dict(json.loads(stdout.strip().splitlines()[-1]), elapsed=elapsed)
+
+
+def one_run(where, scene, preset, live):
+    p = start(where, scene, preset)
+    live.append(p)
+    p.wait()
+    live.remove(p)
+    return finish(p)
+
+
+def side_by_side(then, now, scene, preset, cpus, stop_after, live):
+    """Both sides at once, "then" on cpus[0] and "now" on cpus[1]; with stop_after, "then" is
+    stopped once it has run stop_after times as long as "now" took, and returned as
+    {"stopped": its elapsed time}."""
+    pt, pn = start(then, scene, preset, cpus[0]), start(now, scene, preset, cpus[1])
+    live += [pt, pn]
+    pn.wait()
+    rn = finish(pn)
+    live.remove(pn)
+    if stop_after is None:
+        pt.wait()
+    else:
+        try:
+            pt.wait(timeout=max(0.0, stop_after * rn["elapsed"] - (time.monotonic() - pt.t0)))
+        except subprocess.TimeoutExpired:
+            pt.kill()
+            pt.wait()
+            live.remove(pt)
+            for f in pt.files:
+                f.close()
+            return dict(stopped=time.monotonic() - pt.t0), rn
+    live.remove(pt)
+    return finish(pt), rn
 
 
 def main(argv=None):
@@ -52,11 +112,23 @@ def main(argv=None):
     ap.add_argument("--warm-preset", default=None,
                     help="the preset of the warm-up round (default: --preset; coarse warms the cache as well in a "
                          "fraction of a medium or fine run's time)")
+    ap.add_argument("--side-by-side", action="store_true",
+                    help="run the two sides of a round at the same time, each on a core of its own")
+    ap.add_argument("--stop-then-after", type=float, default=None, metavar="F",
+                    help="with --side-by-side: stop the earlier commit's run once it has taken F times as long as "
+                         "today's, and report a bound")
     a = ap.parse_args(argv)
     from fem2d.presets import PRESETS
     from radial import load_scene
     if a.rounds < 1:
         raise StudyInputError(f"--rounds = {a.rounds}: give at least 1")
+    cpus = sorted(os.sched_getaffinity(0))
+    if a.side_by_side and len(cpus) < 2:
+        raise StudyInputError(f"--side-by-side needs two cores; this process may use {len(cpus)} "
+                              "(run it without taskset)")
+    if a.stop_then_after is not None and (not a.side_by_side or not a.stop_then_after > 1.0):
+        raise StudyInputError(f"--stop-then-after = {a.stop_then_after:g}: it needs --side-by-side and a factor "
+                              "above 1")
     for name, value in (("--preset", a.preset), ("--warm-preset", a.warm_preset)):
         if value is not None and value not in PRESETS:
             raise StudyInputError(f"{name} = {value!r}: allowed are {', '.join(PRESETS)}")
@@ -83,20 +155,47 @@ def main(argv=None):
                            capture_output=True, text=True)
         if w.returncode != 0:
             sys.exit(f"{Path(sys.argv[0]).name}: git worktree add failed: {w.stderr.strip().splitlines()[-1]}")
-        runs = {}
-        for rnd in range(a.rounds + 1):
-            for scene in scenes:
-                for side, where in (("then", then), ("now", ROOT)):
+        runs, live = {}, []
+        try:
+            for rnd in range(a.rounds + 1):
+                for scene in scenes:
                     counted = rnd > 0
                     preset = a.preset if counted else (a.warm_preset or a.preset)
-                    r = one_run(where, scene, preset)
-                    print(f"round {rnd}{'' if counted else ' (warm-up)'} {scene} {preset} {side}: {r['wall']:.2f} s, "
-                          f"{r['steps']} steps, {r['newton']} Newton, R+ {r['R']}", flush=True)
-                    if counted:
-                        runs.setdefault((scene, side), []).append(r)
+                    if a.side_by_side:
+                        c = (cpus[0], cpus[1]) if rnd % 2 == 0 else (cpus[1], cpus[0])
+                        pair = side_by_side(then, ROOT, scene, preset, c, a.stop_then_after if counted else None, live)
+                        done = (("then", pair[0], c[0]), ("now", pair[1], c[1]))
+                    else:
+                        done = ((side, one_run(where, scene, preset, live), None)
+                                for side, where in (("then", then), ("now", ROOT)))
+                    for side, r, cpu in done:
+                        on = "" if cpu is None else f" (core {cpu})"
+                        if "stopped" in r:
+                            print(f"round {rnd} {scene} {preset} {side}{on}: stopped after {r['stopped']:.2f} s",
+                                  flush=True)
+                        else:
+                            print(f"round {rnd}{'' if counted else ' (warm-up)'} {scene} {preset} {side}{on}: "
+                                  f"{r['wall']:.2f} s ({r['elapsed']:.2f} s with the import), {r['steps']} steps, "
+                                  f"{r['newton']} Newton, R+ {r['R']}", flush=True)
+                        if counted:
+                            runs.setdefault((scene, side), []).append(r)
+        finally:                                      # no run outlives this process
+            for p in live:
+                p.kill()
+                p.wait()
         print(f"\n| scene, {a.preset} | {a.commit} [s] | now [s] | median ratio | same answers |\n|---|---|---|---|---|")
         for scene in scenes:
             t, n = runs[(scene, "then")], runs[(scene, "now")]
+            stopped = [x for x in t if "stopped" in x]
+            if stopped:                               # a bound: the elapsed times, import included
+                walls = [", ".join(f"> {x['stopped']:.2f}" if "stopped" in x else f"{x['elapsed']:.2f}" for x in t),
+                         ", ".join(f"{x['elapsed']:.2f}" for x in n)]
+                mt = statistics.median(x.get("stopped", x.get("elapsed")) for x in t)
+                mn = statistics.median(x["elapsed"] for x in n)
+                print(f"| {scene} | {walls[0]} | {walls[1]} | < {mn / mt:.3f} ({mn:.2f} / > {mt:.2f}; "
+                      f"{len(stopped)} of {len(t)} stopped; wall times with the import) | "
+                      f"not known: stopped runs have no answer |")
+                continue
             same = all((x["steps"], x["newton"], x["R"]) == (t[0]["steps"], t[0]["newton"], t[0]["R"]) for x in t + n)
             mt, mn = statistics.median(x["wall"] for x in t), statistics.median(x["wall"] for x in n)
             walls = [", ".join(f"{x['wall']:.2f}" for x in side) for side in (t, n)]

@@ -60,3 +60,40 @@ def test_ctrl_c_ends_with_130_and_removes_the_worktree(tmp_path):
     assert p.returncode == 130, err
     assert err.strip() == "fem2d_against_commit.py: interrupted", err
     assert list(tmp_path.glob("fem2d-then-*")) == [] and _worktrees() == before
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--stop-then-after", "3"], "--stop-then-after = 3: it needs --side-by-side and a factor above 1"),
+    (["--side-by-side", "--stop-then-after", "0.5"], "--stop-then-after = 0.5: it needs --side-by-side"),
+])
+def test_a_bound_needs_both_sides_at_once_and_a_factor_above_1(tmp_path, args, says):
+    before = _worktrees()
+    r = subprocess.run([sys.executable, str(SCRIPT), "--commit", "HEAD", *args], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=120, env={**os.environ, "TMPDIR": str(tmp_path)})
+    assert r.returncode == 2 and says in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert list(tmp_path.iterdir()) == [] and _worktrees() == before
+
+
+def test_side_by_side_on_one_core_is_refused(tmp_path):
+    r = subprocess.run([sys.executable, str(SCRIPT), "--commit", "HEAD", "--side-by-side"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120, env={**os.environ, "TMPDIR": str(tmp_path)},
+                       preexec_fn=lambda: os.sched_setaffinity(0, {min(os.sched_getaffinity(0))}))
+    assert r.returncode == 2, r.stderr
+    assert "--side-by-side needs two cores; this process may use 1" in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs two cores")
+def test_a_slower_commit_is_stopped_and_reported_as_a_bound(tmp_path):
+    # e1f1e8d, issue 16's baseline, takes about twice today's time on sand-404 coarse: stopped at
+    # 1.2 x today's, it is a bound, and nothing of it is left behind (about 40 s)
+    before = _worktrees()
+    r = subprocess.run([sys.executable, str(SCRIPT), "--commit", "e1f1e8d", "--scenes", "sand-404", "--rounds", "1",
+                        "--side-by-side", "--stop-then-after", "1.2"], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=600, env={**os.environ, "TMPDIR": str(tmp_path)})
+    assert r.returncode == 0, r.stderr
+    assert "round 1 sand-404 coarse then (core 1): stopped after" in r.stdout, r.stdout
+    row = [line for line in r.stdout.splitlines() if line.startswith("| sand-404 |")]
+    assert len(row) == 1 and "| > " in row[0] and "| < 0.8" in row[0], r.stdout
+    assert list(tmp_path.glob("fem2d-then-*")) == [] and _worktrees() == before
