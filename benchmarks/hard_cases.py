@@ -11,7 +11,6 @@ import argparse
 import math
 import time
 
-import numpy as np
 
 import radial
 

@@ -8,7 +8,6 @@ import sys
 import time
 import pytest
 
-import radial
 from radial._progress import Progress, display_mode, set_quiet
 
 COMPARE = [sys.executable, "-m", "compare"]
