@@ -12,7 +12,8 @@ R+ to all digits) and, per scene, the median ratio now / then; says so when any 
 
 --side-by-side runs the two sides of a round at the same time, each pinned to a core of its own
 (the cores swap every round), for runs too long to take one after the other; both then share the
-machine's memory and caches alike. --stop-then-after F (with --side-by-side) stops the earlier
+machine's memory and caches alike, each with its thread pools held to one thread (OMP, OpenBLAS,
+MKL, numba; unless set by the caller). --stop-then-after F (with --side-by-side) stops the earlier
 commit's run once it has taken F times as long as today's, and reports it as a bound: "> X s"
 and the ratio "< Y / X" (both the wall times of the processes, import included). That is how a
 goal such as "3 x faster" is settled without waiting for a baseline that takes hours.
@@ -23,9 +24,11 @@ The worktree is made in a temporary folder and removed at the end (also on Ctrl-
 commit without the scene, say) is one line naming it and exit 1.
 """
 import argparse
+import ctypes
 import json
 import os
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
@@ -42,13 +45,37 @@ ONE = ("import json, sys\nimport fem2d\n"
        "R=repr(r.crater_radius))))\n")
 
 
-def start(where, scene, preset, cpu=None):
-    """A fresh process of ONE in `where` (pinned to `cpu` when given), its output to temporary files."""
+def _child_setup(cpu):
+    """In the child before exec: killed with this process (PR_SET_PDEATHSIG), so that no run of
+    hours outlives a crash or a hang-up; pinned to `cpu` when given."""
+    def setup():
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)     # PR_SET_PDEATHSIG (Linux)
+        except (OSError, AttributeError):
+            pass
+        if cpu is not None:
+            os.sched_setaffinity(0, {cpu})
+    return setup
+
+
+# a pinned run's thread pools held to its one core (unless the caller set them)
+ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
+
+
+def start(where, scene, preset, live, cpu=None):
+    """A fresh process of ONE in `where` (pinned to `cpu` when given), its output to temporary
+    files; in `live` from the moment it exists."""
     env = {**os.environ, "PYTHONPATH": str(where)}
+    if cpu is not None:
+        env = {**ONE_THREAD, **env}
     out, err = tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")
-    pin = None if cpu is None else (lambda: os.sched_setaffinity(0, {cpu}))
-    p = subprocess.Popen([sys.executable, "-c", ONE, scene, preset], cwd=where, env=env, stdout=out, stderr=err,
-                         text=True, preexec_fn=pin)
+    try:
+        p = subprocess.Popen([sys.executable, "-c", ONE, scene, preset], cwd=where, env=env, stdout=out, stderr=err,
+                             text=True, preexec_fn=_child_setup(cpu))
+    except BaseException:
+        out.close(), err.close()
+        raise
+    live.append(p)
     p.files, p.t0, p.what = (out, err), time.monotonic(), (scene, preset, where)
     return p
 
@@ -71,36 +98,36 @@ def finish(p):
 
 
 def one_run(where, scene, preset, live):
-    p = start(where, scene, preset)
-    live.append(p)
+    p = start(where, scene, preset, live)
     p.wait()
     live.remove(p)
     return finish(p)
 
 
 def side_by_side(then, now, scene, preset, cpus, stop_after, live):
-    """Both sides at once, "then" on cpus[0] and "now" on cpus[1]; with stop_after, "then" is
-    stopped once it has run stop_after times as long as "now" took, and returned as
-    {"stopped": its elapsed time}."""
-    pt, pn = start(then, scene, preset, cpus[0]), start(now, scene, preset, cpus[1])
-    live += [pt, pn]
-    pn.wait()
-    rn = finish(pn)
-    live.remove(pn)
-    if stop_after is None:
-        pt.wait()
-    else:
-        try:
-            pt.wait(timeout=max(0.0, stop_after * rn["elapsed"] - (time.monotonic() - pt.t0)))
-        except subprocess.TimeoutExpired:
-            pt.kill()
-            pt.wait()
-            live.remove(pt)
-            for f in pt.files:
-                f.close()
-            return dict(stopped=time.monotonic() - pt.t0), rn
-    live.remove(pt)
-    return finish(pt), rn
+    """Both sides at once, "then" on cpus[0] and "now" on cpus[1], watched together (a side that
+    fails is reported at once); with stop_after, "then" is stopped once it has run stop_after
+    times as long as "now" took, and returned as {"stopped": its elapsed time}."""
+    pt = start(then, scene, preset, live, cpus[0])
+    pn = start(now, scene, preset, live, cpus[1])
+    res = {}
+    while len(res) < 2:
+        for side, p in (("then", pt), ("now", pn)):
+            if side not in res and p.poll() is not None:
+                live.remove(p)
+                res[side] = finish(p)
+        if "now" in res and "then" not in res and stop_after is not None:
+            ran = time.monotonic() - pt.t0
+            if ran >= stop_after * res["now"]["elapsed"]:
+                pt.kill()
+                pt.wait()
+                live.remove(pt)
+                for f in pt.files:
+                    f.close()
+                res["then"] = dict(stopped=ran)
+        if len(res) < 2:
+            time.sleep(0.2)
+    return res["then"], res["now"]
 
 
 def main(argv=None):
@@ -183,7 +210,8 @@ def main(argv=None):
             for p in live:
                 p.kill()
                 p.wait()
-        print(f"\n| scene, {a.preset} | {a.commit} [s] | now [s] | median ratio | same answers |\n|---|---|---|---|---|")
+        print("\n(the solves' own wall times; a row with a stopped run: the processes' times, import included)")
+        print(f"| scene, {a.preset} | {a.commit} [s] | now [s] | median ratio | same answers |\n|---|---|---|---|---|")
         for scene in scenes:
             t, n = runs[(scene, "then")], runs[(scene, "now")]
             stopped = [x for x in t if "stopped" in x]

@@ -97,3 +97,27 @@ def test_a_slower_commit_is_stopped_and_reported_as_a_bound(tmp_path):
     row = [line for line in r.stdout.splitlines() if line.startswith("| sand-404 |")]
     assert len(row) == 1 and "| > " in row[0] and "| < 0.8" in row[0], r.stdout
     assert list(tmp_path.glob("fem2d-then-*")) == [] and _worktrees() == before
+
+
+def _solver_children():
+    """The pids of the processes running the script's one-run program."""
+    out = subprocess.run(["ps", "-eo", "pid=,args="], capture_output=True, text=True).stdout
+    return {line.split()[0] for line in out.splitlines() if "fem2d.solve(sys.argv[1]" in line}
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs two cores")
+def test_side_by_side_reports_a_failing_side_at_once_and_stops_the_other(tmp_path):
+    # e1f1e8d has no sand-404-consistent scene: its side fails within a second or two, while
+    # today's run of it takes about 11 s; the failure is reported then, not after today's run,
+    # and today's run is stopped with it
+    before, children = _worktrees(), _solver_children()
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, str(SCRIPT), "--commit", "e1f1e8d", "--scenes", "sand-404-consistent",
+                        "--rounds", "1", "--side-by-side"], cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "TMPDIR": str(tmp_path)})
+    took = time.monotonic() - t0
+    assert r.returncode == 1, r.stderr
+    assert "fem2d.solve('sand-404-consistent', 'coarse') failed in" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert took < 8.0, took
+    assert _solver_children() <= children
+    assert list(tmp_path.glob("fem2d-then-*")) == [] and _worktrees() == before
