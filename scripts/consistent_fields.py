@@ -145,6 +145,62 @@ def ray_frame_shear(sdev, theta):
     return tau, -3.0 * s_rad / math.sqrt(6.0)
 
 
+def balance_terms(rays, cr, rq_var, sn_var, tau_var, rq_fem, sn_fem, tau_fem):
+    """The terms of the radial momentum balance integrated along each ray from the cavity, at the
+    variant's material points (n, NQ each), for both models ("ray" rows; the report takes the
+    changes from the innermost point and the inertia as what is left):
+
+        sigma_rr(r) - sigma_rr(r1) = int rho a_r dr + rho g cos(theta) (r - r1)
+                                     + sqrt(6) int sigma_n dr/r - int (1/sin theta) d(sin theta tau)/dtheta dr/r
+
+    (the continuum's, docs/theory.md "Virtual power"; (C6) is this without the last term). A:
+    gravity; B: the normal deviator's; C: the shear's, at the points' radius (the continuum's
+    balance at fixed theta) and, as C_*_label, at their label (the kernel's fluxes (C5), which
+    also hold the change of the rays' length with theta; radial.consistent.inter_ray_fluxes).
+    Each with the kernel's partial integral (the points inside and half the point's own cell,
+    weights W / r^3). Each model on its own radii: the variant's rq_var, fem2d's rq_fem (its
+    material points' radius about the charge centre, fem_radius_at). The continuum's sigma_n
+    (n, NQ) and tau_r_theta at the half nodes' points (n - 1, NQ) are read at the same material
+    points (by their initial position)."""
+    from radial import consistent
+    n, nq = rq_var.shape
+
+    def partial(x):
+        return np.cumsum(x, axis=1) - 0.5 * x
+    tau_f = np.zeros((n, nq))
+    tau_f[:n - 1] = tau_fem
+    out = {}
+    for tag, rq, sn, tau in (("var", rq_var, sn_var, tau_var), ("fem", rq_fem, sn_fem, tau_f)):
+        out[f"A_{tag}"] = cr.rho_g_cos[:, None] * (rq - rq[:, :1])
+        out[f"B_{tag}"] = math.sqrt(6.0) * partial(cr.W / rq ** 3 * sn)
+        for form, suffix in (("radius", ""), ("label", "_label")):
+            out[f"C_{tag}{suffix}"] = -partial(consistent.inter_ray_fluxes(cr, rq, tau, form)) / rays.dc[:, None]
+    return out
+
+
+def inertia_fit(r, D):
+    """The inertia left in a ray's balance, D(r) - D(r_0) at its points, as rho Qdot (1/r_0 - 1/r)
+    - rho Q^2 (1/r_0^4 - 1/r^4) / 2 (the field v_r = Q / r^2, whose radial kinematics both models
+    have here): the least-squares (rho Qdot, rho Q^2 / 2) and the largest misfit, for telling
+    the field's inertia from what the two-parameter form cannot hold."""
+    r, D = np.asarray(r, float), np.asarray(D, float)
+    ok = np.isfinite(D)
+    X = np.stack([1.0 / r[0] - 1.0 / r, -(1.0 / r[0] ** 4 - 1.0 / r ** 4)], axis=1)
+    coef = np.linalg.lstsq(X[ok], D[ok], rcond=None)[0]
+    return coef, float(np.max(np.abs(X[ok] @ coef - D[ok]))) if ok.any() else float("nan")
+
+
+def fem_radius_at(frame, H, x0, z0):
+    """fem2d's material points' radius about the charge centre now, for the points whose initial
+    position is (x0, z0) (the vertices' positions, linear in each triangle; NaN outside)."""
+    import matplotlib.tri as mtri
+    tri, nv = initial_triangulation(frame)
+
+    def at(values):
+        return mtri.LinearTriInterpolator(tri, values)(x0, z0).filled(np.nan)
+    return np.hypot(at(frame["doflocs"][0, :nv]), at(frame["doflocs"][1, :nv]) + H)
+
+
 def fem_flux_at(frame, H, x0, z0):
     """fem2d's flux v_r r^2 about the charge centre at the material points whose initial position
     is (x0, z0) (the vertices' velocity and position, linear in each triangle; NaN outside)."""
@@ -339,6 +395,9 @@ def main(argv=None):
             # variant's is -p2 at the ground by (C6), the continuum's ground carries sigma . e_z = -p2 e_z
             srr_v = -pv.reshape(n, nq) - 2.0 * s["sn"] / math.sqrt(6.0)
             srr_f = -pf.reshape(n, nq) - 2.0 * sn_fn / math.sqrt(6.0)
+            rq_f = fem_radius_at(f, H, x0, z0).reshape(n, nq)
+            terms = balance_terms(rays, cr, s["rq"], s["sn"], s["tau"], rq_f, sn_fn, tau_f)
+            Q_pts = Qf                                 # fem2d's v_r r^2 at every point (the flux rows' Qf)
             for deg in (30.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0):
                 i = int(np.argmin(abs(np.degrees(th) - deg)))
                 rows.append(dict(t=s["t"], band="ray", theta_deg=float(np.degrees(th[i])), r=s["rq"][i].tolist(),
@@ -346,7 +405,10 @@ def main(argv=None):
                                  sn_var=s["sn"][i].tolist(), sn_fem=sn_fn[i].tolist(),
                                  srr_var=srr_v[i].tolist(), srr_fem=srr_f[i].tolist(),
                                  p2=float(scene.values["ambient.pressure"]),
-                                 dp_share=dp.reshape(n, nq)[i].tolist()))
+                                 dp_share=dp.reshape(n, nq)[i].tolist(),
+                                 r_fem=rq_f[i].tolist(), Q_fem=Q_pts[i].tolist(),
+                                 clipped=bool(np.any(s["Yn"][i] <= 0.0)),
+                                 **{name: x[i].tolist() for name, x in terms.items()}))
             # the axis ray, point by point
             rows.append(dict(t=s["t"], band="axis", r=s["rq"][0].tolist(), p_var=pv[:nq].tolist(),
                              p_fem=pf[:nq].tolist(), dp_share=dp[:nq].tolist(), dp_label=dpl[:nq].tolist(),
@@ -357,6 +419,40 @@ def main(argv=None):
                                 wall_time=wall), rows=rows)
         save_out(a.out, out)
         report(kk, out[kk])
+
+
+def balance_lines(r):
+    """A "ray" row's balance term by term, each as its change from the innermost point [kPa],
+    variant / fem2d at each point from the cavity to the ground: sigma_rr, the normal deviator's
+    term B, the shear's C (at the radius; left out of the variant's (C6)), gravity A, and the
+    inertia D that is left; then D as the field's two terms (inertia_fit). For the variant D is
+    that of (C6) (dQ*/dt less the last step's N / (rho K): no inter-ray force), and exactly of the
+    two-parameter form; fem2d's also holds what its discretisation leaves (its flux v_r r^2 is not
+    quite constant along the ray: the spread is printed) and the shear at the label (C_label)."""
+    def d(x):
+        x = np.asarray(x, float)
+        return x - x[0]
+    srr_v, srr_f = d(r["srr_var"]), d(r["srr_fem"])
+    Av, Af, Bv, Bf = d(r["A_var"]), d(r["A_fem"]), d(r["B_var"]), d(r["B_fem"])
+    Cv, Cf, Cvl, Cfl = d(r["C_var"]), d(r["C_fem"]), d(r["C_var_label"]), d(r["C_fem_label"])
+    Dv, Df = srr_v - Av - Bv, srr_f - Af - Bf - Cf
+    if r["clipped"]:                                   # a yield stress clipped at zero: (Yn - c) / k is not p
+        Dv = np.full_like(Dv, np.nan)
+
+    def row(name, a, b):
+        return f"{name}: " + " ".join(f"{x / 1e3:+.2f}/{y / 1e3:+.2f}" for x, y in zip(a, b))
+    (qv, mv), (qf, mf) = inertia_fit(r["r"], Dv), inertia_fit(r["r_fem"], Df)
+    Q = np.asarray(r["Q_fem"], float)
+    return "\n".join([
+        row("d sigma_rr variant/fem2d [kPa]", srr_v, srr_f),
+        row("B (normal deviator)", Bv, Bf),
+        row("C (shear at the radius; the variant leaves it out)", Cv, Cf),
+        row("C at the label", Cvl, Cfl),
+        row("A (gravity)", Av, Af),
+        row("D (inertia: what is left)", Dv, Df),
+        f"D as a (1/r0 - 1/r) - b (1/r0^4 - 1/r^4): a {qv[0]:.4g} / {qf[0]:.4g} Pa m, b {qv[1]:.4g} / {qf[1]:.4g} "
+        f"Pa m^4, largest misfit {mv / 1e3:.3f} / {mf / 1e3:.3f} kPa; fem2d's v_r r^2 along the ray "
+        f"{np.nanmin(Q):.3g} to {np.nanmax(Q):.3g} m^3/s"])
 
 
 def report(kk, d):
@@ -424,6 +520,8 @@ def report(kk, d):
                   + ("; sigma_rr + p2 variant / fem2d [Pa] " + " ".join(
                       f"{a_ + r['p2']:.3g}/{b_ + r['p2']:.3g}" for a_, b_ in zip(r["srr_var"], r["srr_fem"]))
                      if "srr_var" in r else ""))
+            if "B_var" in r:
+                print("    " + balance_lines(r).replace("\n", "\n    "))
     for band, xs in bands.items():
         x = np.array(xs)
         print(f"theta {band} deg: mean |p / p_fem2d - 1| {x[:, 0].mean():.0%} as the variant has it, "

@@ -111,3 +111,41 @@ def test_the_ray_frame_shear_of_a_deviator_built_in_the_ray_frame():
         assert abs(got_tau - tau) < 1e-12 and abs(got_sn - sn) < 1e-12
         if abs(tau) > 0:
             assert abs(ray_frame_shear(mandel, theta + 0.2)[0] - tau) > 1e-3
+
+
+def test_the_balance_read_from_the_variants_own_state_leaves_the_fields_inertia():
+    """consistent_fields.balance_terms, which splits each ray's radial balance into gravity, the
+    normal deviator and the shear for the term-by-term comparison with the continuum: on the
+    variant's own state (sand-404, H 0.078 m, k 1, at 0.1 of its end), sigma_rr less gravity and
+    the normal deviator's term must leave exactly the field's inertia of (C6), rho Qdot (1/r0 - 1/r)
+    - rho Q^2 (1/r0^4 - 1/r^4) / 2, a two-parameter form in r: so the terms are read with the
+    kernel's own quadrature. The normal term off by 5% leaves a misfit far beyond round-off."""
+    sys.path.insert(0, str(SCRIPTS))
+    try:
+        from consistent_fields import balance_terms, inertia_fit, variant_snapshots
+        from validity_map import scene_of
+    finally:
+        sys.path.remove(str(SCRIPTS))
+    import numpy as np
+    from radial.rays import RaySet
+    scene = scene_of("sand-404", 0.078, 1.0).replace(**{"model.variant": "consistent"})
+    c, k = scene.values["medium.cohesion"], scene.values["medium.friction"]
+    _, cr, snaps = variant_snapshots(scene, [0.1])
+    s = snaps[0]
+    rays = RaySet.build(scene, 200, "uniform")
+    n = s["sn"].shape[0]
+    srr = -(s["Yn"] - c) / k - 2.0 * s["sn"] / np.sqrt(6.0)
+    terms = balance_terms(rays, cr, s["rq"], s["sn"], s["tau"], s["rq"], s["sn"], s["tau"][:n - 1])
+    checked = 0
+    for i in range(0, n - 1, 7):
+        if np.any(s["Yn"][i] <= 0.0):             # a clipped yield stress does not give p
+            continue
+        d = srr[i] - srr[i, 0]
+        D = d - (terms["A_var"][i] - terms["A_var"][i, 0]) - (terms["B_var"][i] - terms["B_var"][i, 0])
+        scale = np.max(np.abs(d))
+        assert inertia_fit(s["rq"][i], D)[1] < 1e-7 * scale, i
+        D_off = D - 0.05 * (terms["B_var"][i] - terms["B_var"][i, 0])
+        if np.max(np.abs(terms["B_var"][i] - terms["B_var"][i, 0])) > 0.05 * scale:
+            assert inertia_fit(s["rq"][i], D_off)[1] > 1e-4 * scale, i
+        checked += 1
+    assert checked >= 20
