@@ -104,18 +104,21 @@ def one_run(where, scene, preset, live):
     return finish(p)
 
 
-def side_by_side(then, now, scene, preset, cpus, stop_after, live):
-    """Both sides at once, "then" on cpus[0] and "now" on cpus[1], watched together (a side that
-    fails is reported at once); with stop_after, "then" is stopped once it has run stop_after
-    times as long as "now" took, and returned as {"stopped": its elapsed time}."""
+def side_by_side(then, now, scene, preset, cpus, stop_after, live, said):
+    """Both sides at once, "then" on cpus[0] and "now" on cpus[1], watched together: a side that
+    fails is reported at once, and each side's result is passed to said(side, result, cpu) as it
+    ends (a run of hours is on the screen before its partner ends); with stop_after, "then" is
+    stopped once it has run stop_after times as long as "now" took, and returned as
+    {"stopped": its elapsed time}."""
     pt = start(then, scene, preset, live, cpus[0])
     pn = start(now, scene, preset, live, cpus[1])
     res = {}
     while len(res) < 2:
-        for side, p in (("then", pt), ("now", pn)):
+        for side, p, cpu in (("then", pt, cpus[0]), ("now", pn, cpus[1])):
             if side not in res and p.poll() is not None:
                 live.remove(p)
                 res[side] = finish(p)
+                said(side, res[side], cpu)
         if "now" in res and "then" not in res and stop_after is not None:
             ran = time.monotonic() - pt.t0
             if ran >= stop_after * res["now"]["elapsed"]:
@@ -125,6 +128,7 @@ def side_by_side(then, now, scene, preset, cpus, stop_after, live):
                 for f in pt.files:
                     f.close()
                 res["then"] = dict(stopped=ran)
+                said("then", res["then"], cpus[0])
         if len(res) < 2:
             time.sleep(0.2)
     return res["then"], res["now"]
@@ -149,13 +153,13 @@ def main(argv=None):
     from radial import load_scene
     if a.rounds < 1:
         raise StudyInputError(f"--rounds = {a.rounds}: give at least 1")
+    if a.stop_then_after is not None and (not a.side_by_side or not a.stop_then_after > 1.0):
+        raise StudyInputError(f"--stop-then-after = {a.stop_then_after:g}: it needs --side-by-side and a factor "
+                              "above 1")
     cpus = sorted(os.sched_getaffinity(0))
     if a.side_by_side and len(cpus) < 2:
         raise StudyInputError(f"--side-by-side needs two cores; this process may use {len(cpus)} "
                               "(run it without taskset)")
-    if a.stop_then_after is not None and (not a.side_by_side or not a.stop_then_after > 1.0):
-        raise StudyInputError(f"--stop-then-after = {a.stop_then_after:g}: it needs --side-by-side and a factor "
-                              "above 1")
     for name, value in (("--preset", a.preset), ("--warm-preset", a.warm_preset)):
         if value is not None and value not in PRESETS:
             raise StudyInputError(f"{name} = {value!r}: allowed are {', '.join(PRESETS)}")
@@ -188,14 +192,8 @@ def main(argv=None):
                 for scene in scenes:
                     counted = rnd > 0
                     preset = a.preset if counted else (a.warm_preset or a.preset)
-                    if a.side_by_side:
-                        c = (cpus[0], cpus[1]) if rnd % 2 == 0 else (cpus[1], cpus[0])
-                        pair = side_by_side(then, ROOT, scene, preset, c, a.stop_then_after if counted else None, live)
-                        done = (("then", pair[0], c[0]), ("now", pair[1], c[1]))
-                    else:
-                        done = ((side, one_run(where, scene, preset, live), None)
-                                for side, where in (("then", then), ("now", ROOT)))
-                    for side, r, cpu in done:
+
+                    def said(side, r, cpu):
                         on = "" if cpu is None else f" (core {cpu})"
                         if "stopped" in r:
                             print(f"round {rnd} {scene} {preset} {side}{on}: stopped after {r['stopped']:.2f} s",
@@ -206,6 +204,12 @@ def main(argv=None):
                                   f"{r['newton']} Newton, R+ {r['R']}", flush=True)
                         if counted:
                             runs.setdefault((scene, side), []).append(r)
+                    if a.side_by_side:
+                        c = (cpus[0], cpus[1]) if rnd % 2 == 0 else (cpus[1], cpus[0])
+                        side_by_side(then, ROOT, scene, preset, c, a.stop_then_after if counted else None, live, said)
+                    else:
+                        for side, where in (("then", then), ("now", ROOT)):
+                            said(side, one_run(where, scene, preset, live), None)
         finally:                                      # no run outlives this process
             for p in live:
                 p.kill()
