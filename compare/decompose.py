@@ -316,8 +316,11 @@ def table(d) -> str:
     remarks = [f"- {_row_id(e)} ({e['label']}): {e['remark']}" for e in es if e.get("remark")]
     if remarks:
         L += ["", "Remarks:", ""] + remarks
-    if not d["complete"]:
-        L += ["", f"**Interrupted** ({d.get('interrupted', '')}): the links not listed did not run."]
+    if not d["complete"] and d.get("interrupted"):
+        L += ["", f"**Interrupted** ({d['interrupted']}): the links not listed did not run."]
+    elif not d["complete"]:                  # written after each link: the run is under way (or was killed)
+        L += ["", "**Not finished**: the run is under way, or was stopped before it could say so; the links not "
+                  "listed have not run yet."]
     return "\n".join(L) + "\n"
 
 

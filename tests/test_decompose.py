@@ -387,3 +387,18 @@ def test_sand_decompose_at_the_coarse_preset(tmp_path, capsys):
         assert abs(es[0][k] - ref[k]) / ref["fine"][k] <= ref["tolerance_run"][k], k
     assert es[6]["crater_radius"] == pytest.approx(radial.solve(SAND, 200).crater_radius, rel=1e-12)
     assert len(es) == 9 and d["summary"]["status"] == "ok" and abs(d["summary"]["difference_pp"]) < TOLERANCE_PP
+
+
+def test_a_file_written_mid_run_says_not_finished_and_an_interrupted_one_says_where():
+    """decompose.md is rewritten after every link: while the run is under way (no "interrupted"
+    in decompose.json) it says so rather than "Interrupted ()"; after a Ctrl-C it names the
+    links done."""
+    from compare.decompose import table
+    d = json.loads((Path(__file__).resolve().parent.parent / "docs" / "data" / "decompose" / "sand-404.json").read_text())
+    d = {**d, "complete": False}
+    d.pop("interrupted", None)
+    md = table(d)
+    assert "**Not finished**: the run is under way" in md and "Interrupted" not in md
+    md = table({**d, "interrupted": "after 3 of 9 links"})
+    assert "**Interrupted** (after 3 of 9 links)" in md and "Not finished" not in md
+    assert "Not finished" not in table({**d, "complete": True}) and "Interrupted" not in table({**d, "complete": True})
