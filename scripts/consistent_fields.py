@@ -23,6 +23,7 @@ tau^2 / J2, the shear's share of the deviator (fem2d's J2 from its element's mea
     python scripts/consistent_fields.py [--out docs/data/consistent-fields.json]
     python scripts/consistent_fields.py --match rise --out docs/data/consistent-fields-rise.json
     python scripts/consistent_fields.py ... --fractions 0.05,0.1,0.15,0.2   # other snapshots (default 0.2,0.4,0.6,0.8)
+    python scripts/consistent_fields.py ... --preset medium                 # fem2d on its medium mesh (default coarse)
 """
 import argparse
 import json
@@ -171,10 +172,48 @@ def balance_terms(rays, cr, rq_var, sn_var, tau_var, rq_fem, sn_fem, tau_fem):
     tau_f[:n - 1] = tau_fem
     out = {}
     for tag, rq, sn, tau in (("var", rq_var, sn_var, tau_var), ("fem", rq_fem, sn_fem, tau_f)):
+        wr = cr.W / rq ** 3
         out[f"A_{tag}"] = cr.rho_g_cos[:, None] * (rq - rq[:, :1])
-        out[f"B_{tag}"] = math.sqrt(6.0) * partial(cr.W / rq ** 3 * sn)
+        out[f"B_{tag}"] = math.sqrt(6.0) * partial(wr * sn)
         for form, suffix in (("radius", ""), ("label", "_label")):
             out[f"C_{tag}{suffix}"] = -partial(consistent.inter_ray_fluxes(cr, rq, tau, form)) / rays.dc[:, None]
+        for wd in SHEAR_WINDOWS:
+            out[f"C_{tag}_wide{wd:g}"] = -partial(wr * shear_divergence_wide(rays, cr, rq, tau[:n - 1], wd))
+    return out
+
+
+# deg: the half-widths over which the shear's divergence is fitted (C_*_wide<w>); the report's
+# inertia of fem2d takes SHEAR_WINDOW's
+SHEAR_WINDOWS = (2.5, 5.0, 7.5, 10.0)
+SHEAR_WINDOW = 5.0
+
+
+def shear_divergence_wide(rays, cr, rq, tau_h, window_deg):
+    """(1 / sin theta) d(sin theta tau)/dtheta = -d(sin theta tau)/d(cos theta) at each node point
+    (n, NQ), as the slope of a straight line fitted to sin(theta) tau over the half nodes within
+    window_deg of the ray, each half node's tau taken at the point's radius (linear in log r
+    between its points). The kernel's difference over one cell (C5) is what the variant feels;
+    fem2d's shear is an element mean, constant over an element of about 4 deg on the coarse
+    mesh, so that its difference over a cell of 0.45 deg is either zero or a jump: the wide fit
+    reads both models' shear at the mesh's scale, alike."""
+    n, nq = rq.shape
+    th = rays.theta
+    thh = 0.5 * (th[:-1] + th[1:])
+    r1_3 = rq[:, 0] ** 3 - cr.rinit3[:, 0] + cr.r1_0_3
+    dm = 0.5 * (r1_3[:-1] + r1_3[1:] - cr.r1_0_3[:-1] - cr.r1_0_3[1:])
+    lh = np.log(0.5 * (cr.rinit3[:-1] + cr.rinit3[1:]) + dm[:, None]) / 3.0     # log r of the half nodes' points
+    w = math.radians(window_deg)
+    out = np.full((n, nq), np.nan)
+    lr = np.log(rq)
+    for i in range(n - 1):
+        js = np.nonzero(np.abs(thh - th[i]) <= w)[0]
+        if js.size < 3:
+            continue
+        F = np.array([np.sin(thh[j]) * np.interp(lr[i], lh[j], tau_h[j]) for j in js])   # (len(js), nq)
+        mu = np.cos(thh[js])
+        ok = np.all(np.isfinite(F), axis=0)
+        mc = mu - mu.mean()
+        out[i, ok] = -(mc @ (F[:, ok] - F[:, ok].mean(axis=0))) / (mc @ mc)
     return out
 
 
@@ -271,8 +310,12 @@ def main(argv=None):
                     help="compare at the same time (default) or at the same apex rise (fem2d run twice)")
     ap.add_argument("--fractions", default=",".join(f"{f:g}" for f in FRACTIONS),
                     help="the snapshots, as fractions of the variant's end time, comma-separated (default %(default)s)")
+    ap.add_argument("--preset", default="coarse", help="fem2d's mesh preset (default %(default)s)")
     a = ap.parse_args(argv)
     fractions = fractions_of(a.fractions)
+    from fem2d.presets import PRESETS
+    if a.preset not in PRESETS:
+        raise StudyInputError(f"--preset = {a.preset!r}: allowed are {', '.join(PRESETS)}")
     if a.report:
         for kk, d in load_out(a.out, must_exist=True).items():
             report(kk, d)
@@ -291,14 +334,14 @@ def main(argv=None):
         rays = RaySet.build(scene, CELLS, "uniform")
         t0 = time.perf_counter()
         if a.match == "rise":                          # fem2d's times at the variant's apex rises
-            f0 = fem2d.solve(scene_of(base, H, k), "coarse", kinematics="radial", cone="scene", progress=False)
+            f0 = fem2d.solve(scene_of(base, H, k), a.preset, kinematics="radial", cone="scene", progress=False)
             for s in snaps:
                 s["t_fem"] = first_time_at(f0.history["time"], f0.history["apex_rise"], s["rise"])
             snaps = [s for s in snaps if s["t_fem"] is not None]
         else:
             for s in snaps:
                 s["t_fem"] = s["t"]
-        fr = fem2d.solve(scene_of(base, H, k), "coarse", kinematics="radial", cone="scene", progress=False,
+        fr = fem2d.solve(scene_of(base, H, k), a.preset, kinematics="radial", cone="scene", progress=False,
                          frame_times=[s["t_fem"] for s in snaps])
         wall = time.perf_counter() - t0
         th = rays.theta
@@ -435,7 +478,8 @@ def balance_lines(r):
     srr_v, srr_f = d(r["srr_var"]), d(r["srr_fem"])
     Av, Af, Bv, Bf = d(r["A_var"]), d(r["A_fem"]), d(r["B_var"]), d(r["B_fem"])
     Cv, Cf, Cvl, Cfl = d(r["C_var"]), d(r["C_fem"]), d(r["C_var_label"]), d(r["C_fem_label"])
-    Dv, Df = srr_v - Av - Bv, srr_f - Af - Bf - Cf
+    Cvw, Cfw = d(r[f"C_var_wide{SHEAR_WINDOW:g}"]), d(r[f"C_fem_wide{SHEAR_WINDOW:g}"])
+    Dv, Df = srr_v - Av - Bv, srr_f - Af - Bf - Cfw
     if r["clipped"]:                                   # a yield stress clipped at zero: (Yn - c) / k is not p
         Dv = np.full_like(Dv, np.nan)
 
@@ -448,6 +492,7 @@ def balance_lines(r):
         row("B (normal deviator)", Bv, Bf),
         row("C (shear at the radius; the variant leaves it out)", Cv, Cf),
         row("C at the label", Cvl, Cfl),
+        row(f"C fitted over +-{SHEAR_WINDOW:g} deg (fem2d's D takes this one)", Cvw, Cfw),
         row("A (gravity)", Av, Af),
         row("D (inertia: what is left)", Dv, Df),
         f"D as a (1/r0 - 1/r) - b (1/r0^4 - 1/r^4): a {qv[0]:.4g} / {qf[0]:.4g} Pa m, b {qv[1]:.4g} / {qf[1]:.4g} "

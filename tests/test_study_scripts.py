@@ -149,3 +149,35 @@ def test_the_balance_read_from_the_variants_own_state_leaves_the_fields_inertia(
             assert inertia_fit(s["rq"][i], D_off)[1] > 1e-4 * scale, i
         checked += 1
     assert checked >= 20
+
+
+def test_the_wide_fit_of_the_shear_divergence_is_second_order_in_its_window():
+    """consistent_fields.shear_divergence_wide, which reads the continuum's inter-ray shear at the
+    mesh's scale: for tau = f(theta) on the half nodes (the same at every radius) it gives
+    (1 / sin theta) d(sin theta f)/dtheta = f' + f cot(theta) within 1% of the largest value over
+    10-75 deg at a half-width of 5 deg, and its error falls as the square of the window (2.5 deg:
+    under a third of 5 deg's)."""
+    sys.path.insert(0, str(SCRIPTS))
+    try:
+        from consistent_fields import shear_divergence_wide
+    finally:
+        sys.path.remove(str(SCRIPTS))
+    import math
+    import numpy as np
+    import radial
+    from radial.rays import RaySet
+    scene = radial.load_scene("sand-404")
+    rays = RaySet.build(scene, 200, "uniform")
+    cr = rays.consistent_arrays(scene.values["charge.cavity_radius"], 8)
+    rq = np.cbrt(cr.rinit3)
+    th = rays.theta
+    thh = 0.5 * (th[:-1] + th[1:])
+    tau_h = np.repeat((1e3 * (np.sin(2 * thh) + 0.3 * thh))[:, None], 8, axis=1)
+    m = (th > math.radians(10)) & (th < math.radians(75))
+    exact = 1e3 * (2 * np.cos(2 * th[m]) + 0.3) + 1e3 * (np.sin(2 * th[m]) + 0.3 * th[m]) / np.tan(th[m])
+    err = {}
+    for w in (2.5, 5.0):
+        got = shear_divergence_wide(rays, cr, rq, tau_h, w)[m]
+        assert np.all(np.isfinite(got))
+        err[w] = np.max(np.abs(got - exact[:, None])) / np.max(np.abs(exact))
+    assert err[5.0] < 0.01 and err[2.5] < err[5.0] / 3, err
