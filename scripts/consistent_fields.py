@@ -229,29 +229,28 @@ def inertia_fit(r, D):
     return coef, float(np.max(np.abs(X[ok] @ coef - D[ok]))) if ok.any() else float("nan")
 
 
-def fem_radius_at(frame, H, x0, z0):
-    """fem2d's material points' radius about the charge centre now, for the points whose initial
-    position is (x0, z0) (the vertices' positions, linear in each triangle; NaN outside)."""
+def _vertex_fields_at(frame, x0, z0, *fields):
+    """Vertex fields of a frame (each indexed by vertex), linear in each triangle, at the points
+    whose initial position is (x0, z0); NaN outside the mesh."""
     import matplotlib.tri as mtri
     tri, nv = initial_triangulation(frame)
+    return [mtri.LinearTriInterpolator(tri, f[:nv])(x0, z0).filled(np.nan) for f in fields]
 
-    def at(values):
-        return mtri.LinearTriInterpolator(tri, values)(x0, z0).filled(np.nan)
-    return np.hypot(at(frame["doflocs"][0, :nv]), at(frame["doflocs"][1, :nv]) + H)
+
+def fem_radius_at(frame, H, x0, z0):
+    """fem2d's material points' radius about the charge centre now, for the points whose initial
+    position is (x0, z0); NaN outside the mesh."""
+    x, z = _vertex_fields_at(frame, x0, z0, frame["doflocs"][0], frame["doflocs"][1])
+    return np.hypot(x, z + H)
 
 
 def fem_flux_at(frame, H, x0, z0):
     """fem2d's flux v_r r^2 about the charge centre at the material points whose initial position
     is (x0, z0) (the vertices' velocity and position, linear in each triangle; NaN outside)."""
-    import matplotlib.tri as mtri
-    tri, nv = initial_triangulation(frame)
     nd, v = frame["ub_nodal"], frame["v"]
-
-    def at(values):
-        return mtri.LinearTriInterpolator(tri, values)(x0, z0).filled(np.nan)
-    x, z = at(frame["doflocs"][0, :nv]), at(frame["doflocs"][1, :nv]) + H
-    r = np.hypot(x, z)
-    return (at(v[nd[0]][:nv]) * x + at(v[nd[1]][:nv]) * z) * r
+    x, z, vx, vz = _vertex_fields_at(frame, x0, z0, frame["doflocs"][0], frame["doflocs"][1], v[nd[0]], v[nd[1]])
+    z = z + H
+    return (vx * x + vz * z) * np.hypot(x, z)
 
 
 def load_out(path, must_exist=False):

@@ -26,6 +26,7 @@ def _run(args, cwd):
     (["consistent_fields.py", "--out", "nodir/x.json"], "it cannot be written there"),
     (["consistent_fields.py", "--fractions", "0.5,0.2"], "--fractions = '0.5,0.2': it must be increasing"),
     (["consistent_fields.py", "--fractions", "1.5"], "--fractions = '1.5'"),
+    (["consistent_fields.py", "--preset", "huge"], "--preset = 'huge': allowed are coarse, medium, fine"),
 ])
 def test_a_bad_value_is_one_line_and_exit_2(tmp_path, args, says):
     r = _run(args, tmp_path)
