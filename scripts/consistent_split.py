@@ -7,7 +7,11 @@ variant's difference from the reference into the rays' part (the constrained con
 the full one) and the variant's own part (the variant against the constrained continuum): the
 assumption that is left where the variant misses the goal of issue 15.
 
-    python scripts/consistent_split.py [--workers 2] [--out docs/data/consistent-split.json]
+    python scripts/consistent_split.py [--workers 2] [--preset coarse] [--out docs/data/consistent-split.json]
+
+`--preset medium` runs the constrained continuum on fem2d's medium mesh (kept by default in
+docs/data/consistent-split-medium.json); the full reference stays the map's (coarse, which moves
+by 0.01% for sand-404 and 0.17% for Schooner from coarse to medium, docs/validation.md).
 """
 import argparse
 import json
@@ -22,12 +26,15 @@ from validity_map import key, scene_of, variants  # noqa: E402
 CASES = list(variants())
 
 
-def fem_one(case):
+PRESETS = ("coarse", "medium", "fine")
+
+
+def fem_one(job):
     import fem2d
-    base, H, k = case
+    (base, H, k), preset = job
     t = time.perf_counter()
     try:
-        r = fem2d.solve(scene_of(base, H, k), "coarse", kinematics="radial", cone="scene", progress=False)
+        r = fem2d.solve(scene_of(base, H, k), preset, kinematics="radial", cone="scene", progress=False)
     except Exception as e:
         return key(base, H, k), {"outcome": f"error: {e}"}
     return key(base, H, k), {"outcome": r.outcome, "crater_radius": r.crater_radius,
@@ -38,14 +45,23 @@ def fem_one(case):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default="docs/data/consistent-split.json")
+    ap.add_argument("--preset", default="coarse",
+                    help="fem2d's mesh for the constrained continuum: " + ", ".join(PRESETS))
+    ap.add_argument("--out", default=None,
+                    help="kept results (default docs/data/consistent-split.json, "
+                         "or consistent-split-PRESET.json for another preset)")
     a = ap.parse_args(argv)
+    if a.preset not in PRESETS:
+        ap.error(f"--preset {a.preset!r}: allowed are {', '.join(PRESETS)}")
+    if a.out is None:
+        a.out = "docs/data/consistent-split.json" if a.preset == "coarse" else f"docs/data/consistent-split-{a.preset}.json"
     import radial
     done = json.load(open(a.out)) if os.path.exists(a.out) else {}
-    todo = [c for c in CASES if key(*c) not in done]
+    # the deepest and strongest cases take longest: start them first so that the workers end together
+    todo = sorted((c for c in CASES if key(*c) not in done), key=lambda c: (c[0] != "schooner", -c[1], -c[2]))
     if todo:
         with mp.get_context("fork").Pool(a.workers) as pool:
-            for kk, v in pool.imap_unordered(fem_one, todo):
+            for kk, v in pool.imap_unordered(fem_one, [(c, a.preset) for c in todo]):
                 done[kk] = v
                 with open(a.out + ".part", "w") as f:
                     json.dump(done, f, indent=1)
