@@ -12,6 +12,16 @@ assumption that is left where the variant misses the goal of issue 15.
 `--preset medium` runs the constrained continuum on fem2d's medium mesh (kept by default in
 docs/data/consistent-split-medium.json); the full reference stays the map's (coarse, which moves
 by 0.01% for sand-404 and 0.17% for Schooner from coarse to medium, docs/validation.md).
+
+`--cone corner` holds the material beyond the corner angle theta_s = arccos(1 / FAR) (82.8 deg:
+the rays beyond it end on fem2d's fixed far circle at FAR H, not on the ground) or beyond the
+scene's theta0 if that is smaller, in fem2d and in the consistent variant alike. With the
+velocity held along the rays and the medium incompressible, a ray that ends on a fixed boundary
+cannot move at all in the continuum limit (v_r = Q / r^2 along the whole ray), and a finite mesh
+reaches that limit slowly (docs/validation.md, "The rays that end on the far circle"); with the
+cone inside theta_s every moving ray ends on the ground. The variant's own part is then measured
+at the same theta0 on both sides, and the variant's part from its own cone (theta0 of the scene
+against theta_s) is given apart. Kept in docs/data/consistent-split-corner[-PRESET].json.
 """
 import argparse
 import json
@@ -29,12 +39,30 @@ CASES = list(variants())
 PRESETS = ("coarse", "medium", "fine")
 
 
+def corner_deg():
+    """theta_s of fem2d's scene meshes: the angle about the charge centre at which the ground meets
+    the far circle of radius FAR H, arccos(1 / FAR) (fem2d.mesh.RayMeshSpec.corner_angle)."""
+    import math
+    from fem2d.dome import FAR
+    return math.degrees(math.acos(1.0 / FAR))
+
+
+def cone_of(scene, how):
+    """fem2d's cone (degrees, or "scene") and the consistent variant's theta0 for `how`."""
+    th0 = float(scene.values["model.theta_max_deg"])
+    if how == "scene":
+        return "scene", th0
+    c = min(th0, corner_deg())
+    return c, c
+
+
 def fem_one(job):
     import fem2d
-    (base, H, k), preset = job
+    (base, H, k), preset, how = job
     t = time.perf_counter()
     try:
-        r = fem2d.solve(scene_of(base, H, k), preset, kinematics="radial", cone="scene", progress=False)
+        sc = scene_of(base, H, k)
+        r = fem2d.solve(sc, preset, kinematics="radial", cone=cone_of(sc, how)[0], progress=False)
     except Exception as e:
         return key(base, H, k), {"outcome": f"error: {e}"}
     return key(base, H, k), {"outcome": r.outcome, "crater_radius": r.crater_radius,
@@ -47,29 +75,37 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--preset", default="coarse",
                     help="fem2d's mesh for the constrained continuum: " + ", ".join(PRESETS))
+    ap.add_argument("--cone", default="scene",
+                    help="scene: the scene's theta0 (as before); corner: min(theta0, arccos(1 / FAR)), "
+                         "in fem2d and the consistent variant alike")
     ap.add_argument("--out", default=None,
-                    help="kept results (default docs/data/consistent-split.json, "
-                         "or consistent-split-PRESET.json for another preset)")
+                    help="kept results (default docs/data/consistent-split[-corner][-PRESET].json)")
     a = ap.parse_args(argv)
     if a.preset not in PRESETS:
         ap.error(f"--preset {a.preset!r}: allowed are {', '.join(PRESETS)}")
+    if a.cone not in ("scene", "corner"):
+        ap.error(f"--cone {a.cone!r}: allowed are scene, corner")
     if a.out is None:
-        a.out = "docs/data/consistent-split.json" if a.preset == "coarse" else f"docs/data/consistent-split-{a.preset}.json"
+        a.out = "docs/data/consistent-split" + ("-corner" if a.cone == "corner" else "") \
+            + ("" if a.preset == "coarse" else f"-{a.preset}") + ".json"
     import radial
     done = json.load(open(a.out)) if os.path.exists(a.out) else {}
     # the deepest and strongest cases take longest: start them first so that the workers end together
     todo = sorted((c for c in CASES if key(*c) not in done), key=lambda c: (c[0] != "schooner", -c[1], -c[2]))
     if todo:
         with mp.get_context("fork").Pool(a.workers) as pool:
-            for kk, v in pool.imap_unordered(fem_one, [(c, a.preset) for c in todo]):
+            for kk, v in pool.imap_unordered(fem_one, [(c, a.preset, a.cone) for c in todo]):
                 done[kk] = v
                 with open(a.out + ".part", "w") as f:
                     json.dump(done, f, indent=1)
                 os.replace(a.out + ".part", a.out)
                 print(kk, v.get("outcome"), v.get("crater_radius"), f"{v.get('wall_time', 0):.0f} s", flush=True)
     full = json.load(open("docs/data/validity-map.json"))["fem2d"]
-    print("| scene | H | k | fem2d | fem2d, radial kinematics + cone | consistent | the rays' part | the variant's own part |\n"
-          "|---|---|---|---|---|---|---|---|")
+    corner = a.cone == "corner"
+    print("| scene | H | k | fem2d | fem2d, radial kinematics + cone | consistent"
+          + (" at fem2d's cone | consistent at the scene's theta0" if corner else "")
+          + " | the rays' part | the variant's own part" + (" | the variant's cone part |" if corner else " |"))
+    print("|---" * (10 if corner else 8) + "|")
 
     def f(x, outcome):
         return f"{x:.4g} m" if outcome == "ejection" else str(outcome)
@@ -77,33 +113,50 @@ def main(argv=None):
     def rel(a, b):
         return a / b - 1 if a and b else None
 
-    rays, own, camouflets = [], [], []
+    def ejected(res):
+        return res.crater_radius if res.outcome == "ejection" else None
+
+    rays, own, cone_part, camouflets = [], [], [], []
+    pct = (lambda x: f"{x:+.1%}" if x is not None else "-")
     for base, H, k in CASES:
         kk = key(base, H, k)
         ref, c = full.get(kk, {}), done[kk]
-        rc = radial.solve(scene_of(base, H, k).replace(**{"model.variant": "consistent"}), 200)
+        sc = scene_of(base, H, k).replace(**{"model.variant": "consistent"})
+        th_var = cone_of(sc, a.cone)[1]
+        rc = radial.solve(sc.replace(**{"model.theta_max_deg": th_var}), 200)
         r_ref = ref.get("crater_radius") if ref.get("outcome") == "ejection" else None
         r_con = c.get("crater_radius") if c.get("outcome") == "ejection" else None
-        r_var = rc.crater_radius if rc.outcome == "ejection" else None
-        a, b = rel(r_con, r_ref), rel(r_var, r_con)
-        if a is not None:
-            rays.append((base, a))
-        if b is not None:
-            own.append((base, b))
+        r_var = ejected(rc)
+        row = [pct(rel(r_con, r_ref)), pct(rel(r_var, r_con))]
+        if (x_rays := rel(r_con, r_ref)) is not None:
+            rays.append((base, x_rays))
+        if (x_own := rel(r_var, r_con)) is not None:
+            own.append((base, x_own))
         if r_con and not r_var:
             camouflets.append(kk)
-        pct = (lambda x: f"{x:+.1%}" if x is not None else "-")
+        extra = ""
+        if corner:
+            rs = radial.solve(sc, 200)        # the variant at the scene's own theta0
+            cp = rel(ejected(rs), r_var)
+            if cp is not None:
+                cone_part.append((base, cp))
+            extra = f" | {f(rs.crater_radius, rs.outcome)}"
+            row.append(pct(cp))
         print(f"| {base} | {H:g} | {k:g} | {f(ref.get('crater_radius', float('nan')), ref.get('outcome'))} | "
-              f"{f(c.get('crater_radius', float('nan')), c.get('outcome'))} | {f(rc.crater_radius, rc.outcome)} | "
-              f"{pct(a)} | {pct(b)} |")
+              f"{f(c.get('crater_radius', float('nan')), c.get('outcome'))} | {f(rc.crater_radius, rc.outcome)}{extra} | "
+              + " | ".join(row) + " |")
     import numpy as np
-    for label, xs in (("the rays (constrained / full fem2d - 1)", rays), ("the variant's own (consistent / constrained - 1)", own)):
+    parts = [("the rays (constrained / full fem2d - 1)", rays), ("the variant's own (consistent / constrained - 1)", own)]
+    if corner:
+        parts.append(("the variant's cone (consistent at the scene's theta0 / at fem2d's cone - 1)", cone_part))
+    for label, xs in parts:
         for base in ("sand-404", "schooner", None):
             v = np.array([x for b_, x in xs if base in (None, b_)])
             if v.size:
                 print(f"{label}, {base or 'all'}: n {v.size}, mean {v.mean():+.1%}, mean |.| {np.abs(v).mean():.1%}, "
                       f"range {v.min():+.1%} to {v.max():+.1%}")
     print("the constrained continuum ejects, the consistent variant does not:", ", ".join(camouflets) or "none")
+
 
 if __name__ == "__main__":
     main()
