@@ -269,6 +269,38 @@ def test_radial_kinematics_does_not_lock():
                                                                           rel=0.01)
 
 
+def _ray_leak():
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "fem2d_ray_leak.py"
+    spec = importlib.util.spec_from_file_location("fem2d_ray_leak", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_rays_ending_on_the_fixed_far_circle_lock_only_slowly():
+    """The elastic deep cavity of fem2d.verify (benchmarks/fem2d_ray_leak.py; far circle fixed at
+    12 d, the ground meeting it at 85.2 deg). Free, the wall moves as Lame's cavity at every angle
+    on every mesh. Held along the rays, a ray that ends on the fixed far circle cannot move in the
+    continuum (r^2 a constant along it), and the discrete one approaches that only slowly: the
+    wall straight down moves 0.99 of Lame's on the coarsest mesh and about half on the mesh four
+    times finer (0.513 measured). With a cone inside the corner angle every moving ray ends on
+    the ground and the top of the wall converges (0.966, 0.971 measured on the two finer meshes;
+    the free wall's 1.009)."""
+    leak = _ray_leak()
+    down = {}
+    for lv in (1, 4):
+        th, u, _ = leak.wall_displacement(lv, "free")
+        assert np.all(np.abs(u[th > 1.0] - 1.0) < 0.015), (lv, u)      # the axis node aside
+        th, u, _ = leak.wall_displacement(lv, "radial")
+        down[lv] = u[np.argmax(th)]
+        assert abs(u[np.argmin(th)] - 1.0) < 0.01                       # the rays to the ground move
+    assert down[1] > 0.95 and down[4] < 0.6
+    top = [leak.wall_displacement(lv, "radial", 85.0)[1][0] for lv in (2, 4)]
+    assert abs(top[1] / top[0] - 1.0) < 0.01 and 0.9 < top[1] < 1.0
+
+
 # ------------------------------------------------------------------------------ overburden, cone
 
 
