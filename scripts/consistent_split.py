@@ -80,6 +80,9 @@ def main(argv=None):
                          "in fem2d and the consistent variant alike")
     ap.add_argument("--out", default=None,
                     help="kept results (default docs/data/consistent-split[-corner][-PRESET].json)")
+    ap.add_argument("--only-ejecting", action="store_true",
+                    help="run only the variants where the full reference ejects (the others have no "
+                         "parts to split: the deep Schooner rows, which take longest)")
     a = ap.parse_args(argv)
     if a.preset not in PRESETS:
         ap.error(f"--preset {a.preset!r}: allowed are {', '.join(PRESETS)}")
@@ -90,8 +93,10 @@ def main(argv=None):
             + ("" if a.preset == "coarse" else f"-{a.preset}") + ".json"
     import radial
     done = json.load(open(a.out)) if os.path.exists(a.out) else {}
+    full = json.load(open("docs/data/validity-map.json"))["fem2d"]
+    cases = [c for c in CASES if not a.only_ejecting or full.get(key(*c), {}).get("outcome") == "ejection"]
     # the deepest and strongest cases take longest: start them first so that the workers end together
-    todo = sorted((c for c in CASES if key(*c) not in done), key=lambda c: (c[0] != "schooner", -c[1], -c[2]))
+    todo = sorted((c for c in cases if key(*c) not in done), key=lambda c: (c[0] != "schooner", -c[1], -c[2]))
     if todo:
         with mp.get_context("fork").Pool(a.workers) as pool:
             for kk, v in pool.imap_unordered(fem_one, [(c, a.preset, a.cone) for c in todo]):
@@ -100,7 +105,6 @@ def main(argv=None):
                     json.dump(done, f, indent=1)
                 os.replace(a.out + ".part", a.out)
                 print(kk, v.get("outcome"), v.get("crater_radius"), f"{v.get('wall_time', 0):.0f} s", flush=True)
-    full = json.load(open("docs/data/validity-map.json"))["fem2d"]
     corner = a.cone == "corner"
     print("| scene | H | k | fem2d | fem2d, radial kinematics + cone | consistent"
           + (" at fem2d's cone | consistent at the scene's theta0" if corner else "")
@@ -118,7 +122,7 @@ def main(argv=None):
 
     rays, own, cone_part, camouflets = [], [], [], []
     pct = (lambda x: f"{x:+.1%}" if x is not None else "-")
-    for base, H, k in CASES:
+    for base, H, k in cases:
         kk = key(base, H, k)
         ref, c = full.get(kk, {}), done[kk]
         sc = scene_of(base, H, k).replace(**{"model.variant": "consistent"})
