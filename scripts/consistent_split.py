@@ -31,6 +31,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _study import StudyInputError, run  # noqa: E402
 from validity_map import key, scene_of, variants  # noqa: E402
 
 CASES = list(variants())
@@ -70,6 +71,34 @@ def fem_one(job):
                              "notes": list(r.notes)}
 
 
+def load_out(path):
+    """The results kept so far in --out ({} when there is no such file yet): a JSON object of this
+    script's variants ("scene|H|k": {"outcome": ...}); anything else there is refused, never
+    overwritten."""
+    if not os.path.exists(path):
+        return {}
+    try:
+        with open(path) as fh:
+            d = json.load(fh)
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise StudyInputError(f"--out {path}: not a results file of this script ({e.__class__.__name__}); "
+                              "give a new path or one it wrote") from None
+    if not isinstance(d, dict) or not all(k.count("|") == 2 and isinstance(v, dict) and "outcome" in v
+                                          for k, v in d.items()):
+        raise StudyInputError(f"--out {path}: not a results file of this script; give a new path or one it wrote")
+    return d
+
+
+def save_out(path, done):
+    """Write the results whole (a temporary file beside it and a rename, so that an interrupt
+    leaves the last complete file)."""
+    from compare.outputs import OutputError, atomic_write_text
+    try:
+        atomic_write_text(path, json.dumps(done, indent=1))
+    except OutputError as e:
+        raise StudyInputError(f"--out {path}: {e}") from None
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
@@ -85,14 +114,21 @@ def main(argv=None):
                          "parts to split: the deep Schooner rows, which take longest)")
     a = ap.parse_args(argv)
     if a.preset not in PRESETS:
-        ap.error(f"--preset {a.preset!r}: allowed are {', '.join(PRESETS)}")
+        raise StudyInputError(f"--preset = {a.preset!r}: allowed are {', '.join(PRESETS)}")
     if a.cone not in ("scene", "corner"):
-        ap.error(f"--cone {a.cone!r}: allowed are scene, corner")
+        raise StudyInputError(f"--cone = {a.cone!r}: allowed are scene, corner")
+    if a.workers < 1:
+        raise StudyInputError(f"--workers = {a.workers}: give at least 1")
     if a.out is None:
         a.out = "docs/data/consistent-split" + ("-corner" if a.cone == "corner" else "") \
             + ("" if a.preset == "coarse" else f"-{a.preset}") + ".json"
+    done = load_out(a.out)
+    try:                                  # a folder it cannot write to is said now, not after the first run
+        import tempfile
+        tempfile.TemporaryFile(dir=os.path.dirname(os.path.abspath(a.out))).close()
+    except OSError as e:
+        raise StudyInputError(f"--out {a.out}: it cannot be written there ({e.strerror})") from None
     import radial
-    done = json.load(open(a.out)) if os.path.exists(a.out) else {}
     full = json.load(open("docs/data/validity-map.json"))["fem2d"]
     cases = [c for c in CASES if not a.only_ejecting or full.get(key(*c), {}).get("outcome") == "ejection"]
     # the deepest and strongest cases take longest: start them first so that the workers end together
@@ -101,9 +137,7 @@ def main(argv=None):
         with mp.get_context("fork").Pool(a.workers) as pool:
             for kk, v in pool.imap_unordered(fem_one, [(c, a.preset, a.cone) for c in todo]):
                 done[kk] = v
-                with open(a.out + ".part", "w") as f:
-                    json.dump(done, f, indent=1)
-                os.replace(a.out + ".part", a.out)
+                save_out(a.out, done)
                 print(kk, v.get("outcome"), v.get("crater_radius"), f"{v.get('wall_time', 0):.0f} s", flush=True)
     corner = a.cone == "corner"
     print("| scene | H | k | fem2d | fem2d, radial kinematics + cone | consistent"
@@ -163,4 +197,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

@@ -27,6 +27,10 @@ def _run(args, cwd):
     (["consistent_fields.py", "--fractions", "0.5,0.2"], "--fractions = '0.5,0.2': it must be increasing"),
     (["consistent_fields.py", "--fractions", "1.5"], "--fractions = '1.5'"),
     (["consistent_fields.py", "--preset", "huge"], "--preset = 'huge': allowed are coarse, medium, fine"),
+    (["consistent_split.py", "--preset", "huge"], "--preset = 'huge': allowed are coarse, medium, fine"),
+    (["consistent_split.py", "--cone", "sky"], "--cone = 'sky': allowed are scene, corner"),
+    (["consistent_split.py", "--workers", "0"], "--workers = 0: give at least 1"),
+    (["consistent_split.py", "--out", "nodir/x.json"], "it cannot be written there"),
 ])
 def test_a_bad_value_is_one_line_and_exit_2(tmp_path, args, says):
     r = _run(args, tmp_path)
@@ -46,6 +50,21 @@ def test_an_out_that_is_a_users_file_or_folder_is_refused_and_kept(tmp_path):
         assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert notes.read_text() == "my notes\n" and (tmp_path / "mine" / "a.txt").read_text() == "a\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine", "notes.txt"]
+
+
+def test_the_split_refuses_an_out_that_is_not_its_own_and_keeps_it(tmp_path):
+    """scripts/consistent_split.py: a user's file (text, or JSON of another shape) or folder as
+    --out is refused before any run, and left as it was."""
+    mine = {"notes.txt": "my notes\n", "other.json": '{"a": 1}\n', "list.json": "[1, 2]\n"}
+    for name, text in mine.items():
+        (tmp_path / name).write_text(text)
+    (tmp_path / "mine").mkdir()
+    for out in (*mine, "mine"):
+        r = _run(["consistent_split.py", "--out", out], tmp_path)
+        assert r.returncode == 2 and "not a results file of this script" in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert {p.name: p.read_text() for p in tmp_path.iterdir() if p.is_file()} == mine
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*mine, "mine"])
 
 
 def test_ctrl_c_ends_a_study_with_130_and_leaves_no_copy(tmp_path):
