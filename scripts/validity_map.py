@@ -16,6 +16,11 @@ import sys
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _study import StudyInputError, run  # noqa: E402
+
+PRESETS = ("coarse", "medium", "fine")
+
 MAP = {
     "sand-404": {"charge.depth": [0.06, 0.078, 0.1, 0.12], "medium.friction": [0.3, 0.5, 0.78, 1.0]},
     "schooner": {"charge.depth": [81.0, 108.0, 135.0, 160.0], "medium.friction": [0.3, 0.45, 0.6, 0.8]},
@@ -72,21 +77,59 @@ def profile_diff(pa, pb, H):
     return float(np.max(np.abs(np.interp(x, xa, za) - np.interp(x, xb, zb))) / H)
 
 
+def load_out(path, resolution):
+    """The map kept so far in --out (a new one when there is no such file yet): this script's JSON
+    ({"resolution": ..., "fem2d": {"scene|H|k": {"outcome": ...}}, ...}) at the same resolution;
+    anything else there is refused, never overwritten."""
+    if not os.path.exists(path):
+        return {"resolution": resolution, "fem2d": {}}
+    try:
+        with open(path) as fh:
+            d = json.load(fh)
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise StudyInputError(f"--out {path}: not a results file of this script ({e.__class__.__name__}); "
+                              "give a new path or one it wrote") from None
+    fem = d.get("fem2d") if isinstance(d, dict) else None
+    if not isinstance(fem, dict) or not all(k.count("|") == 2 and isinstance(v, dict) and "outcome" in v
+                                            for k, v in fem.items()):
+        raise StudyInputError(f"--out {path}: not a results file of this script; give a new path or one it wrote")
+    if d.get("resolution") != resolution:
+        raise StudyInputError(f"--out {path}: it holds a map at resolution {d.get('resolution')!r}; give "
+                              f"--resolution {d.get('resolution')} or a new path")
+    return d
+
+
+def save_out(path, data):
+    """Write the map whole (a temporary file beside it and a rename)."""
+    from compare.outputs import OutputError, atomic_write_text
+    try:
+        atomic_write_text(path, json.dumps(data, indent=1))
+    except OutputError as e:
+        raise StudyInputError(f"--out {path}: {e}") from None
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", default="docs/data/validity-map.json")
     a = ap.parse_args()
-    data = json.load(open(a.out)) if os.path.exists(a.out) else {"resolution": a.resolution, "fem2d": {}}
+    if a.resolution not in PRESETS:
+        raise StudyInputError(f"--resolution = {a.resolution!r}: allowed are {', '.join(PRESETS)}")
+    if a.workers < 1:
+        raise StudyInputError(f"--workers = {a.workers}: give at least 1")
+    data = load_out(a.out, a.resolution)
+    try:                                  # a folder it cannot write to is said now, not after the first run
+        import tempfile
+        tempfile.TemporaryFile(dir=os.path.dirname(os.path.abspath(a.out))).close()
+    except OSError as e:
+        raise StudyInputError(f"--out {a.out}: it cannot be written there ({e.strerror})") from None
     todo = [(b, H, k, a.resolution) for b, H, k in variants() if key(b, H, k) not in data["fem2d"]]
     if todo:
         with mp.get_context("fork").Pool(a.workers) as pool:
             for kk, v in pool.imap_unordered(fem_one, todo):
                 data["fem2d"][kk] = v
-                tmp = a.out + ".tmp"
-                json.dump(data, open(tmp, "w"), indent=1)
-                os.replace(tmp, a.out)
+                save_out(a.out, data)
                 print(f"fem2d {kk}: {v.get('outcome')} R+ {v.get('crater_radius', float('nan')):.4g} "
                       f"({v.get('wall_time', 0):.0f} s)", file=sys.stderr, flush=True)
     import radial
@@ -104,7 +147,7 @@ def main():
                                    if p is not None and f.get("profile") else float("nan"))
         rows.append(row)
     data["rows"] = rows
-    json.dump(data, open(a.out, "w"), indent=1)
+    save_out(a.out, data)
     print("| scene | H | k | fem2d R+ | paper R+ (rel) | consistent R+ (rel) | profile diff / H paper, consistent |")
     print("|---|---|---|---|---|---|---|")
     for r in rows:
@@ -130,4 +173,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    run(main)

@@ -31,6 +31,9 @@ def _run(args, cwd):
     (["consistent_split.py", "--cone", "sky"], "--cone = 'sky': allowed are scene, corner"),
     (["consistent_split.py", "--workers", "0"], "--workers = 0: give at least 1"),
     (["consistent_split.py", "--out", "nodir/x.json"], "it cannot be written there"),
+    (["validity_map.py", "--resolution", "huge"], "--resolution = 'huge': allowed are coarse, medium, fine"),
+    (["validity_map.py", "--workers", "0"], "--workers = 0: give at least 1"),
+    (["validity_map.py", "--out", "nodir/x.json"], "it cannot be written there"),
 ])
 def test_a_bad_value_is_one_line_and_exit_2(tmp_path, args, says):
     r = _run(args, tmp_path)
@@ -52,19 +55,33 @@ def test_an_out_that_is_a_users_file_or_folder_is_refused_and_kept(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine", "notes.txt"]
 
 
-def test_the_split_refuses_an_out_that_is_not_its_own_and_keeps_it(tmp_path):
-    """scripts/consistent_split.py: a user's file (text, or JSON of another shape) or folder as
-    --out is refused before any run, and left as it was."""
-    mine = {"notes.txt": "my notes\n", "other.json": '{"a": 1}\n', "list.json": "[1, 2]\n"}
+@pytest.mark.parametrize("script", ["consistent_split.py", "validity_map.py"])
+def test_the_split_and_the_map_refuse_an_out_that_is_not_theirs_and_keep_it(tmp_path, script):
+    """scripts/consistent_split.py and scripts/validity_map.py: a user's file (text, or JSON of
+    another shape) or folder as --out is refused before any run, and left as it was."""
+    mine = {"notes.txt": "my notes\n", "other.json": '{"a": 1}\n', "list.json": "[1, 2]\n",
+            "fem.json": '{"fem2d": {"x": 1}}\n'}
     for name, text in mine.items():
         (tmp_path / name).write_text(text)
     (tmp_path / "mine").mkdir()
     for out in (*mine, "mine"):
-        r = _run(["consistent_split.py", "--out", out], tmp_path)
+        r = _run([script, "--out", out], tmp_path)
         assert r.returncode == 2 and "not a results file of this script" in r.stderr, r.stderr
         assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert {p.name: p.read_text() for p in tmp_path.iterdir() if p.is_file()} == mine
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*mine, "mine"])
+
+
+def test_the_map_refuses_to_add_runs_of_another_resolution(tmp_path):
+    """scripts/validity_map.py: a map kept at one resolution is not extended with runs at another
+    (the table would mix meshes); one line, exit 2, the file as it was."""
+    kept = tmp_path / "map.json"
+    kept.write_text('{"resolution": "coarse", "fem2d": {"sand-404|0.06|0.3": {"outcome": "ejection"}}}\n')
+    before = kept.read_text()
+    r = _run(["validity_map.py", "--resolution", "medium", "--out", "map.json"], tmp_path)
+    assert r.returncode == 2 and "it holds a map at resolution 'coarse'" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and kept.read_text() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["map.json"]
 
 
 def test_ctrl_c_ends_a_study_with_130_and_leaves_no_copy(tmp_path):
