@@ -17,6 +17,7 @@ held too (85 deg, inside theta_s; 88 deg, beyond it).
 """
 import argparse
 import math
+import sys
 import time
 
 import numpy as np
@@ -52,13 +53,25 @@ def wall_displacement(level, kinematics="free", cone_deg=None):
     return th[o], ur[o] / ref.cavity_wall_displacement_infinite(A, P, MU), n
 
 
+def numbers(text, what, lo, hi=math.inf):
+    """Comma-separated numbers in [lo, hi]; anything else is one line on stderr and exit 2."""
+    try:
+        out = [float(x) for x in text.split(",")]
+    except ValueError:
+        out = []
+    if not out or not all(lo <= x <= hi for x in out):
+        print(f"fem2d_ray_leak.py: {what} = {text!r}: give comma-separated numbers from {lo:g}"
+              + ("" if hi == math.inf else f" to {hi:g}"), file=sys.stderr)
+        sys.exit(2)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--levels", default="1,2,4,8")
     ap.add_argument("--angles", default="0,45,80,100,135,180")
     a = ap.parse_args(argv)
-    levels = [float(x) for x in a.levels.split(",")]
-    angles = [float(x) for x in a.angles.split(",")]
+    levels, angles = numbers(a.levels, "--levels", 0.5), numbers(a.angles, "--angles", 0.0, 180.0)
     print(f"deep cavity d/a = {D:g}, far circle fixed at {FAR:g} d: the ground meets it at "
           f"theta_s = {math.degrees(math.acos(1 / FAR)):.1f} deg")
     print("| kinematics | cone | mesh (n_up, n_down, n_r) | " + " | ".join(f"{t:g} deg" for t in angles) + " | wall [s] |")
@@ -73,4 +86,8 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except KeyboardInterrupt:
+        print("fem2d_ray_leak.py: interrupted", file=sys.stderr)
+        sys.exit(130)

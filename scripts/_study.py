@@ -2,6 +2,7 @@
 temporary folder (the shipped kernel stays as it is), and how a script ends on bad input (one
 line, exit 2) or on Ctrl-C / SIGTERM (exit 130 / 143, the temporary folder gone)."""
 import contextlib
+import json
 import os
 import shutil
 import signal
@@ -45,6 +46,56 @@ def patched_package(replacements=(), patch=None):
                 text = text.replace(old, new)
             f.write_text(text)
         yield tmp, {**os.environ, "PYTHONPATH": tmp, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache")}
+
+
+def read_results(path, is_ours):
+    """The JSON kept in a study's --out, None when there is no such file yet. Anything else there
+    (not JSON, a folder, JSON for which is_ours(data) is false) is a StudyInputError: a user's
+    file is refused, never overwritten."""
+    if not os.path.exists(path):
+        return None
+    try:
+        with open(path) as fh:
+            d = json.load(fh)
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise StudyInputError(f"--out {path}: not a results file of this script ({e.__class__.__name__}); "
+                              "give a new path or one it wrote") from None
+    if not is_ours(d):
+        raise StudyInputError(f"--out {path}: not a results file of this script; give a new path or one it wrote")
+    return d
+
+
+def check_writable(path):
+    """That a file can be made beside --out (before minutes of runs, not after them)."""
+    try:
+        tempfile.TemporaryFile(dir=os.path.dirname(os.path.abspath(path))).close()
+    except OSError as e:
+        raise StudyInputError(f"--out {path}: it cannot be written there ({e.strerror})") from None
+
+
+def write_results(path, text):
+    """Write --out whole (compare.outputs.atomic_write_text: a temporary file beside it and a
+    rename, so that an interrupt leaves the last complete file)."""
+    from compare.outputs import OutputError, atomic_write_text
+    try:
+        atomic_write_text(path, text)
+    except OutputError as e:
+        raise StudyInputError(f"--out {path}: {e}") from None
+
+
+def pool_worker_signals():
+    """Initializer of a study's multiprocessing pool: Ctrl-C is the parent's to handle (a terminal
+    sends it to the whole group; the parent's KeyboardInterrupt ends the pool), SIGTERM ends a
+    worker quietly (the pool's terminate() sends it; a forked worker would otherwise run the
+    parent's handler of run() and report "terminated"). The rule of compare.sweep's workers."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def variant_results(d):
+    """Whether d is a dict of the map's variants ("scene|H|k") each with an "outcome"."""
+    return isinstance(d, dict) and all(isinstance(k, str) and k.count("|") == 2 and isinstance(v, dict)
+                                       and "outcome" in v for k, v in d.items())
 
 
 def indices(text, n, what):

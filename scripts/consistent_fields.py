@@ -30,13 +30,12 @@ import json
 import math
 import os
 import sys
-import tempfile
 import time
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _study import StudyInputError, indices, run  # noqa: E402
+from _study import StudyInputError, check_writable, indices, read_results, run, write_results  # noqa: E402
 from validity_map import key, scene_of  # noqa: E402
 
 # (base, H, k, times as fractions of the variant's end): a false camouflet, a sand case where
@@ -256,19 +255,11 @@ def fem_flux_at(frame, H, x0, z0):
 def load_out(path, must_exist=False):
     """The results kept so far in --out: a JSON object of this script's cases (each with "rows"),
     {} when there is no such file yet; anything else there is refused, never overwritten."""
-    if not os.path.exists(path):
-        if must_exist:
-            raise StudyInputError(f"--out {path}: there is no such file to report")
-        return {}
-    try:
-        with open(path) as fh:
-            d = json.load(fh)
-    except (OSError, UnicodeDecodeError, ValueError) as e:
-        raise StudyInputError(f"--out {path}: not a results file of this script ({e.__class__.__name__}); "
-                              "give a new path or one it wrote") from None
-    if not isinstance(d, dict) or not all(isinstance(v, dict) and "rows" in v for v in d.values()):
-        raise StudyInputError(f"--out {path}: not a results file of this script; give a new path or one it wrote")
-    return d
+    d = read_results(path, lambda d: isinstance(d, dict) and all(isinstance(v, dict) and "rows" in v
+                                                                 for v in d.values()))
+    if d is None and must_exist:
+        raise StudyInputError(f"--out {path}: there is no such file to report")
+    return {} if d is None else d
 
 
 def rounded(x, digits=5):
@@ -284,20 +275,12 @@ def rounded(x, digits=5):
 
 
 def save_out(path, out, probe=False):
-    """Write the results whole (compare.outputs.atomic_write_text: a temporary file beside it and
-    a rename, so that an interrupt leaves the last complete file). probe: only see that a file
-    can be made there, and write nothing."""
-    from compare.outputs import OutputError, atomic_write_text
+    """Write the results whole (_study.write_results). probe: only see that a file can be made
+    there, and write nothing."""
     if probe:
-        try:
-            tempfile.TemporaryFile(dir=os.path.dirname(os.path.abspath(path))).close()
-        except OSError as e:
-            raise StudyInputError(f"--out {path}: it cannot be written there ({e.strerror})") from None
-        return
-    try:
-        atomic_write_text(path, json.dumps(rounded(out), separators=(",", ":")))
-    except OutputError as e:
-        raise StudyInputError(f"--out {path}: {e}") from None
+        check_writable(path)
+    else:
+        write_results(path, json.dumps(rounded(out), separators=(",", ":")))
 
 
 def main(argv=None):

@@ -31,18 +31,15 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _study import StudyInputError, run  # noqa: E402
+from _study import ROOT, StudyInputError, check_writable, pool_worker_signals, read_results, run, variant_results, write_results  # noqa: E402
 from validity_map import key, scene_of, variants  # noqa: E402
 
 CASES = list(variants())
 
 
-PRESETS = ("coarse", "medium", "fine")
-
-
 def corner_deg():
     """theta_s of fem2d's scene meshes: the angle about the charge centre at which the ground meets
-    the far circle of radius FAR H, arccos(1 / FAR) (fem2d.mesh.RayMeshSpec.corner_angle)."""
+    the far circle of radius FAR H, arccos(1 / FAR), as fem2d.mesh.RayMeshSpec.theta_s with Rf = FAR H."""
     import math
     from fem2d.dome import FAR
     return math.degrees(math.acos(1.0 / FAR))
@@ -71,48 +68,24 @@ def fem_one(job):
                              "notes": list(r.notes)}
 
 
-def load_out(path):
-    """The results kept so far in --out ({} when there is no such file yet): a JSON object of this
-    script's variants ("scene|H|k": {"outcome": ...}); anything else there is refused, never
-    overwritten."""
-    if not os.path.exists(path):
-        return {}
-    try:
-        with open(path) as fh:
-            d = json.load(fh)
-    except (OSError, UnicodeDecodeError, ValueError) as e:
-        raise StudyInputError(f"--out {path}: not a results file of this script ({e.__class__.__name__}); "
-                              "give a new path or one it wrote") from None
-    if not isinstance(d, dict) or not all(k.count("|") == 2 and isinstance(v, dict) and "outcome" in v
-                                          for k, v in d.items()):
-        raise StudyInputError(f"--out {path}: not a results file of this script; give a new path or one it wrote")
-    return d
-
-
-def save_out(path, done):
-    """Write the results whole (a temporary file beside it and a rename, so that an interrupt
-    leaves the last complete file)."""
-    from compare.outputs import OutputError, atomic_write_text
-    try:
-        atomic_write_text(path, json.dumps(done, indent=1))
-    except OutputError as e:
-        raise StudyInputError(f"--out {path}: {e}") from None
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--preset", default="coarse",
-                    help="fem2d's mesh for the constrained continuum: " + ", ".join(PRESETS))
+                    help="fem2d's mesh preset for the constrained continuum (default %(default)s)")
     ap.add_argument("--cone", default="scene",
                     help="scene: the scene's theta0 (as before); corner: min(theta0, arccos(1 / FAR)), "
                          "in fem2d and the consistent variant alike")
     ap.add_argument("--out", default=None,
                     help="kept results (default docs/data/consistent-split[-corner][-PRESET].json)")
+    ap.add_argument("--against", default=None,
+                    help="another results file of this script (e.g. the coarse mesh's): a column and a "
+                         "summary of the constrained continuum's R+ here against there")
     ap.add_argument("--only-ejecting", action="store_true",
                     help="run only the variants where the full reference ejects (the others have no "
                          "parts to split: the deep Schooner rows, which take longest)")
     a = ap.parse_args(argv)
+    from fem2d.presets import PRESETS
     if a.preset not in PRESETS:
         raise StudyInputError(f"--preset = {a.preset!r}: allowed are {', '.join(PRESETS)}")
     if a.cone not in ("scene", "corner"):
@@ -122,28 +95,30 @@ def main(argv=None):
     if a.out is None:
         a.out = "docs/data/consistent-split" + ("-corner" if a.cone == "corner" else "") \
             + ("" if a.preset == "coarse" else f"-{a.preset}") + ".json"
-    done = load_out(a.out)
-    try:                                  # a folder it cannot write to is said now, not after the first run
-        import tempfile
-        tempfile.TemporaryFile(dir=os.path.dirname(os.path.abspath(a.out))).close()
-    except OSError as e:
-        raise StudyInputError(f"--out {a.out}: it cannot be written there ({e.strerror})") from None
+    done = read_results(a.out, variant_results) or {}
+    other = None
+    if a.against is not None:
+        other = read_results(a.against, variant_results)
+        if other is None:
+            raise StudyInputError(f"--against {a.against}: there is no such file")
+    check_writable(a.out)
     import radial
-    full = json.load(open("docs/data/validity-map.json"))["fem2d"]
+    full = json.loads((ROOT / "docs" / "data" / "validity-map.json").read_text())["fem2d"]
     cases = [c for c in CASES if not a.only_ejecting or full.get(key(*c), {}).get("outcome") == "ejection"]
     # the deepest and strongest cases take longest: start them first so that the workers end together
     todo = sorted((c for c in cases if key(*c) not in done), key=lambda c: (c[0] != "schooner", -c[1], -c[2]))
     if todo:
-        with mp.get_context("fork").Pool(a.workers) as pool:
+        with mp.get_context("fork").Pool(a.workers, initializer=pool_worker_signals) as pool:
             for kk, v in pool.imap_unordered(fem_one, [(c, a.preset, a.cone) for c in todo]):
                 done[kk] = v
-                save_out(a.out, done)
+                write_results(a.out, json.dumps(done, indent=1))
                 print(kk, v.get("outcome"), v.get("crater_radius"), f"{v.get('wall_time', 0):.0f} s", flush=True)
     corner = a.cone == "corner"
     print("| scene | H | k | fem2d | fem2d, radial kinematics + cone | consistent"
           + (" at fem2d's cone | consistent at the scene's theta0" if corner else "")
-          + " | the rays' part | the variant's own part" + (" | the variant's cone part |" if corner else " |"))
-    print("|---" * (10 if corner else 8) + "|")
+          + " | the rays' part | the variant's own part" + (" | the variant's cone part" if corner else "")
+          + (f" | held, against {os.path.basename(a.against)}" if other is not None else "") + " |")
+    print("|---" * (8 + 2 * corner + (other is not None)) + "|")
 
     def f(x, outcome):
         return f"{x:.4g} m" if outcome == "ejection" else str(outcome)
@@ -154,7 +129,7 @@ def main(argv=None):
     def ejected(res):
         return res.crater_radius if res.outcome == "ejection" else None
 
-    rays, own, cone_part, camouflets = [], [], [], []
+    rays, own, cone_part, mesh, camouflets = [], [], [], [], []
     pct = (lambda x: f"{x:+.1%}" if x is not None else "-")
     for base, H, k in cases:
         kk = key(base, H, k)
@@ -180,6 +155,12 @@ def main(argv=None):
                 cone_part.append((base, cp))
             extra = f" | {f(rs.crater_radius, rs.outcome)}"
             row.append(pct(cp))
+        if other is not None:
+            o = other.get(kk, {})
+            mv = rel(r_con, o.get("crater_radius") if o.get("outcome") == "ejection" else None)
+            if mv is not None:
+                mesh.append((base, mv))
+            row.append(pct(mv))
         print(f"| {base} | {H:g} | {k:g} | {f(ref.get('crater_radius', float('nan')), ref.get('outcome'))} | "
               f"{f(c.get('crater_radius', float('nan')), c.get('outcome'))} | {f(rc.crater_radius, rc.outcome)}{extra} | "
               + " | ".join(row) + " |")
@@ -187,6 +168,8 @@ def main(argv=None):
     parts = [("the rays (constrained / full fem2d - 1)", rays), ("the variant's own (consistent / constrained - 1)", own)]
     if corner:
         parts.append(("the variant's cone (consistent at the scene's theta0 / at fem2d's cone - 1)", cone_part))
+    if other is not None:
+        parts.append((f"the constrained continuum here / in {os.path.basename(a.against)} - 1", mesh))
     for label, xs in parts:
         for base in ("sand-404", "schooner", None):
             v = np.array([x for b_, x in xs if base in (None, b_)])

@@ -17,9 +17,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _study import StudyInputError, run  # noqa: E402
-
-PRESETS = ("coarse", "medium", "fine")
+from _study import StudyInputError, check_writable, pool_worker_signals, read_results, run, variant_results, write_results  # noqa: E402
 
 MAP = {
     "sand-404": {"charge.depth": [0.06, 0.078, 0.1, 0.12], "medium.friction": [0.3, 0.5, 0.78, 1.0]},
@@ -80,32 +78,14 @@ def profile_diff(pa, pb, H):
 def load_out(path, resolution):
     """The map kept so far in --out (a new one when there is no such file yet): this script's JSON
     ({"resolution": ..., "fem2d": {"scene|H|k": {"outcome": ...}}, ...}) at the same resolution;
-    anything else there is refused, never overwritten."""
-    if not os.path.exists(path):
+    anything else there is refused, never overwritten (_study.read_results)."""
+    d = read_results(path, lambda d: isinstance(d, dict) and variant_results(d.get("fem2d")))
+    if d is None:
         return {"resolution": resolution, "fem2d": {}}
-    try:
-        with open(path) as fh:
-            d = json.load(fh)
-    except (OSError, UnicodeDecodeError, ValueError) as e:
-        raise StudyInputError(f"--out {path}: not a results file of this script ({e.__class__.__name__}); "
-                              "give a new path or one it wrote") from None
-    fem = d.get("fem2d") if isinstance(d, dict) else None
-    if not isinstance(fem, dict) or not all(k.count("|") == 2 and isinstance(v, dict) and "outcome" in v
-                                            for k, v in fem.items()):
-        raise StudyInputError(f"--out {path}: not a results file of this script; give a new path or one it wrote")
     if d.get("resolution") != resolution:
         raise StudyInputError(f"--out {path}: it holds a map at resolution {d.get('resolution')!r}; give "
                               f"--resolution {d.get('resolution')} or a new path")
     return d
-
-
-def save_out(path, data):
-    """Write the map whole (a temporary file beside it and a rename)."""
-    from compare.outputs import OutputError, atomic_write_text
-    try:
-        atomic_write_text(path, json.dumps(data, indent=1))
-    except OutputError as e:
-        raise StudyInputError(f"--out {path}: {e}") from None
 
 
 def main():
@@ -114,22 +94,19 @@ def main():
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", default="docs/data/validity-map.json")
     a = ap.parse_args()
+    from fem2d.presets import PRESETS
     if a.resolution not in PRESETS:
         raise StudyInputError(f"--resolution = {a.resolution!r}: allowed are {', '.join(PRESETS)}")
     if a.workers < 1:
         raise StudyInputError(f"--workers = {a.workers}: give at least 1")
     data = load_out(a.out, a.resolution)
-    try:                                  # a folder it cannot write to is said now, not after the first run
-        import tempfile
-        tempfile.TemporaryFile(dir=os.path.dirname(os.path.abspath(a.out))).close()
-    except OSError as e:
-        raise StudyInputError(f"--out {a.out}: it cannot be written there ({e.strerror})") from None
+    check_writable(a.out)
     todo = [(b, H, k, a.resolution) for b, H, k in variants() if key(b, H, k) not in data["fem2d"]]
     if todo:
-        with mp.get_context("fork").Pool(a.workers) as pool:
+        with mp.get_context("fork").Pool(a.workers, initializer=pool_worker_signals) as pool:
             for kk, v in pool.imap_unordered(fem_one, todo):
                 data["fem2d"][kk] = v
-                save_out(a.out, data)
+                write_results(a.out, json.dumps(data, indent=1))
                 print(f"fem2d {kk}: {v.get('outcome')} R+ {v.get('crater_radius', float('nan')):.4g} "
                       f"({v.get('wall_time', 0):.0f} s)", file=sys.stderr, flush=True)
     import radial
@@ -147,7 +124,7 @@ def main():
                                    if p is not None and f.get("profile") else float("nan"))
         rows.append(row)
     data["rows"] = rows
-    save_out(a.out, data)
+    write_results(a.out, json.dumps(data, indent=1))
     print("| scene | H | k | fem2d R+ | paper R+ (rel) | consistent R+ (rel) | profile diff / H paper, consistent |")
     print("|---|---|---|---|---|---|---|")
     for r in rows:

@@ -2,13 +2,13 @@
 nothing made; a real Ctrl-C (SIGINT to its process group, as a terminal sends it) while it runs
 ends with 130 and one line, the temporary git worktree and its folder gone."""
 import os
-import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
+from test_interrupts import _interrupt_when
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "benchmarks" / "fem2d_against_commit.py"
@@ -45,18 +45,13 @@ def test_ctrl_c_ends_with_130_and_removes_the_worktree(tmp_path):
     p = subprocess.Popen([sys.executable, str(SCRIPT), "--commit", "HEAD", "--scenes", "sand-404", "--rounds", "1"],
                          cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          env={**os.environ, "TMPDIR": str(tmp_path)}, start_new_session=True)
-    try:
-        deadline = time.monotonic() + 60
-        while not list(tmp_path.glob("fem2d-then-*/tree")) and time.monotonic() < deadline and p.poll() is None:
-            time.sleep(0.1)
-        assert list(tmp_path.glob("fem2d-then-*/tree")), "the worktree never appeared"
-        assert "fem2d-then-" in _worktrees()
-        time.sleep(1.5)                               # the first run under way
-        os.killpg(p.pid, signal.SIGINT)
-        out, err = p.communicate(timeout=60)
-    finally:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGKILL)
+    seen = []
+
+    def worktree():
+        seen.append("fem2d-then-" in _worktrees())
+        return bool(list(tmp_path.glob("fem2d-then-*/tree")))
+    out, err = _interrupt_when(p, worktree, "the worktree", 1.5)     # 1.5 s: the first run under way
+    assert seen[-1], "git does not list the worktree"
     assert p.returncode == 130, err
     assert err.strip() == "fem2d_against_commit.py: interrupted", err
     assert list(tmp_path.glob("fem2d-then-*")) == [] and _worktrees() == before

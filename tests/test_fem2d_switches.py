@@ -292,13 +292,28 @@ def test_rays_ending_on_the_fixed_far_circle_lock_only_slowly():
     down = {}
     for lv in (1, 4):
         th, u, _ = leak.wall_displacement(lv, "free")
-        assert np.all(np.abs(u[th > 1.0] - 1.0) < 0.015), (lv, u)      # the axis node aside
+        assert np.all(np.abs(u - 1.0) < 0.015), (lv, u)
         th, u, _ = leak.wall_displacement(lv, "radial")
         down[lv] = u[np.argmax(th)]
         assert abs(u[np.argmin(th)] - 1.0) < 0.01                       # the rays to the ground move
     assert down[1] > 0.95 and down[4] < 0.6
     top = [leak.wall_displacement(lv, "radial", 85.0)[1][0] for lv in (2, 4)]
     assert abs(top[1] / top[0] - 1.0) < 0.01 and 0.9 < top[1] < 1.0
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--levels", "a,b"], "--levels = 'a,b': give comma-separated numbers from 0.5"),
+    (["--levels", "0"], "--levels = '0'"),
+    (["--angles", "200"], "--angles = '200': give comma-separated numbers from 0 to 180"),
+])
+def test_the_leak_benchmark_refuses_a_bad_value_in_one_line(tmp_path, args, says):
+    import subprocess
+    import sys
+    from pathlib import Path
+    script = Path(__file__).resolve().parent.parent / "benchmarks" / "fem2d_ray_leak.py"
+    r = subprocess.run([sys.executable, str(script), *args], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and says in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and r.stdout == "" and list(tmp_path.iterdir()) == []
 
 
 # ------------------------------------------------------------------------------ overburden, cone

@@ -50,6 +50,23 @@ def _group(pgid):
     return alive
 
 
+def _interrupt_when(p, ready, what, settle, limit=60):
+    """Ctrl-C as a terminal sends it (SIGINT to p's whole process group, p started with
+    start_new_session) once ready() holds and `settle` seconds more have passed; returns p's
+    (stdout, stderr). p is killed if it outlives the test."""
+    try:
+        deadline = time.monotonic() + limit
+        while not ready() and time.monotonic() < deadline and p.poll() is None:
+            time.sleep(0.1)
+        assert ready(), f"{what} never happened"
+        time.sleep(settle)
+        os.killpg(p.pid, signal.SIGINT)
+        return p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+
+
 def _children(pid):
     out = []
     for d in Path("/proc").iterdir():

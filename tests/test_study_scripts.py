@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from test_interrupts import _children, _interrupt_when
 
 SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
 
@@ -56,6 +57,16 @@ def test_an_out_that_is_a_users_file_or_folder_is_refused_and_kept(tmp_path):
 
 
 @pytest.mark.parametrize("script", ["consistent_split.py", "validity_map.py"])
+def test_a_read_only_folder_as_out_is_refused_before_any_run(tmp_path, script):
+    """--out in a folder that cannot be written to (read-only for real): one line, exit 2, at once."""
+    from test_outputs import read_only
+    with read_only(tmp_path / "ro") as ro:
+        r = _run([script, "--out", str(ro / "map.json")], tmp_path)
+        assert r.returncode == 2 and "it cannot be written there" in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and list(ro.iterdir()) == []
+
+
+@pytest.mark.parametrize("script", ["consistent_split.py", "validity_map.py"])
 def test_the_split_and_the_map_refuse_an_out_that_is_not_theirs_and_keep_it(tmp_path, script):
     """scripts/consistent_split.py and scripts/validity_map.py: a user's file (text, or JSON of
     another shape) or folder as --out is refused before any run, and left as it was."""
@@ -100,6 +111,27 @@ def test_ctrl_c_ends_a_study_with_130_and_leaves_no_copy(tmp_path):
     assert p.returncode == 130, err
     assert err.strip() == "consistent_share.py: interrupted", err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("script", ["consistent_split.py", "validity_map.py"])
+def test_ctrl_c_on_a_pool_study_ends_it_with_130_and_no_worker_left(tmp_path, script):
+    """A real Ctrl-C (SIGINT to the whole process group, as a terminal sends it) while the two
+    workers run fem2d: 130, the one line "interrupted", no traceback from the parent or the
+    workers, no worker left, no --out half written (no variant has finished yet)."""
+    p = subprocess.Popen([sys.executable, str(SCRIPTS / script), "--workers", "2", "--out", "map.json"],
+                         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    kids = set()
+
+    def started():
+        kids.update(_children(p.pid))
+        return len(kids) >= 2
+    out, err = _interrupt_when(p, started, "the pool's start", 2.0)     # 2 s: the workers inside fem2d
+    assert p.returncode == 130, err
+    assert err.strip() == f"{script}: interrupted", err
+    for k in kids:
+        assert not Path(f"/proc/{k}").exists() or "Z" in Path(f"/proc/{k}/stat").read_text().split()[2]
+    assert sorted(x.name for x in tmp_path.iterdir()) == []
 
 
 def test_a_patch_that_no_longer_applies_is_one_line(tmp_path, monkeypatch):
