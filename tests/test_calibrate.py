@@ -288,9 +288,11 @@ def test_the_drawn_crater_holds_the_intermediate_craters_volume(name):
 
 
 def test_ctrl_c_keeps_the_evaluations_and_the_rerun_ends_at_the_same_fit(tmp_path):
-    """A real SIGINT to the `compare calibrate` program on a process pool (each batch a fork:
-    the run takes tens of seconds): exit 130, one line saying how many evaluations were
-    kept, no worker left; the same command again finishes at the fit of an uninterrupted run."""
+    """A real SIGINT to the `compare calibrate` program on a process pool: exit 130, one line
+    saying how many evaluations were kept, no worker left; the same command again finishes at
+    the fit of an uninterrupted run. The signal goes as soon as the first evaluation is kept:
+    the whole run takes about a second on two workers, and a second's wait after the first
+    evaluation let it finish before the signal (a CI run of 2026-12-25: 70 of 70 kept)."""
     import signal
     import time
     p = synthetic_spec(tmp_path)
@@ -302,8 +304,7 @@ def test_ctrl_c_keeps_the_evaluations_and_the_rerun_ends_at_the_same_fit(tmp_pat
     t0 = time.monotonic()
     while not (tmp_path / "cut" / "evaluations.json").exists():
         assert proc.poll() is None and time.monotonic() - t0 < 120, proc.communicate()
-        time.sleep(0.1)
-    time.sleep(1.0)
+        time.sleep(0.01)
     os.killpg(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "Traceback" not in err, (proc.returncode, err)

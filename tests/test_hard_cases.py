@@ -114,8 +114,7 @@ def test_shear_modulus_from_1e3_to_1e11():
         assert_converges(tb, helps=False)
         r = rs[1]                                            # 800 cells
         if r.outcome == "ejection":
-            R, _ = refined(s)
-            assert_converges(R)
+            assert_converges(np.array([x.crater_radius for x in rs]))     # the same three solves
         rate[mu] = r.steps / r.breakdown_time
         stop[mu], rise[mu] = r.breakdown_time, r.apex_rise
     assert rate[1e11] / rate[1e9] == pytest.approx(10.0, rel=0.1)
