@@ -110,6 +110,7 @@ class FemResult(CraterResult):
     min_jacobian_ratio: float = float("nan")   # the smallest min/max Jacobian of an element met
     # the switches towards the radial model the run used (fem2d.switches; cone in degrees or None)
     switches: dict = dataclasses.field(default_factory=lambda: dict(SWITCH_DEFAULTS))
+    mesh: str = "conformal"             # how the mesh lines ran: "conformal" or "rays" (solve's mesh)
 
     def _title(self):
         return f"fem2d reference, {self.resolution} ({self.dofs} DOFs)"
@@ -164,13 +165,19 @@ def scene_setup(scene, switches=None):
     return setup, p1_0
 
 
-def scene_mesh(scene, resolution, far=FAR):
+MESH_METHODS = ("conformal", "rays")
+
+
+def scene_mesh(scene, resolution, far=FAR, method="conformal"):
+    """The undeformed mesh of a scene: (RayMesh, RayMeshSpec, the preset's dict). method: how the
+    mesh lines run (fem2d.mesh: "conformal", bent to meet the ground at right angles, the
+    default; "rays", straight rays from the charge centre, for the runs held to the rays)."""
     values = scene.values
     H, a = values["charge.depth"], values["charge.cavity_radius"]
     pr = dict(PRESETS[resolution] if isinstance(resolution, str) else resolution)
     pr.setdefault("n_r", layers(H, a, far * H, pr["n_up"], pr["growth"]))
     spec = RayMeshSpec(H=H, a=a, Rf=far * H, n_theta_up=pr["n_up"], n_theta_down=pr["n_down"], n_r=pr["n_r"],
-                       max_growth=pr["growth"] * 1.05)
+                       max_growth=pr["growth"] * 1.05, method=method)
     return ray_mesh(spec), spec, pr
 
 
@@ -338,12 +345,14 @@ class DomeRun:
     def __init__(self, scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
                  frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
                  motion=0.05, damping=0.0, kinematics="free", deviator="full", cone=None, overburden=True,
-                 initial="field", anderson=Setup.anderson, reuse_rate=None):
+                 initial="field", anderson=Setup.anderson, reuse_rate=None, mesh="conformal"):
         self.t_start = _time.perf_counter()
         scene = load_scene(scene)
         if isinstance(resolution, str) and resolution not in PRESETS:
             raise ValueError(f"resolution = {resolution!r}: it must be one of {', '.join(PRESETS)}")
-        self.scene, self.resolution = scene, resolution
+        if not isinstance(mesh, str) or mesh not in MESH_METHODS:
+            raise ValueError(f"mesh = {mesh!r}: it must be one of {', '.join(MESH_METHODS)}")
+        self.scene, self.resolution, self.mesh = scene, resolution, mesh
         values = scene.values
         self.switches = sw = check_switches(kinematics, deviator, cone, overburden, initial,
                                             theta_max_deg=values.get("model.theta_max_deg"))
@@ -352,7 +361,7 @@ class DomeRun:
         setup, self.p1_0 = scene_setup(scene, sw)
         setup.damping = damping
         setup.anderson = anderson                 # checked by Setup.check in Simulation
-        rm, self.spec, self.preset = scene_mesh(scene, resolution, far)
+        rm, self.spec, self.preset = scene_mesh(scene, resolution, far, mesh)
         setup.reuse_rate = self.preset.get("reuse_rate", Setup.reuse_rate) if reuse_rate is None else reuse_rate
         self.sim = Simulation(rm.quadratic(), setup,
                               velocity=initial_velocity(scene, self.spec.Rf, sw["initial"], sw["cone"]))
@@ -601,7 +610,8 @@ class DomeRun:
                         wall_time=0.0, volume_drift=float(state.space.volume() / self.vol0 - 1.0),
                         energy_error=_energy_error(hist), cavity_pressure=float(state.p1),
                         cavity_volume=float(2 * math.pi * state.V1), history=hist, profiles=self.profiles,
-                        frames=self.frames, notes=self.notes, scene=self.scene, switches=dict(self.switches))
+                        frames=self.frames, notes=self.notes, scene=self.scene, switches=dict(self.switches),
+                        mesh=self.mesh)
         if self.outcome == "breakdown":
             self._crater(res, state, values)
         res.breakdown_mesh = state.space.mesh
@@ -658,7 +668,7 @@ class DomeRun:
 def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
           frame_times=(), progress=None, far=FAR, max_steps=20000, remesh_angle=12.0, remesh_ratio=0.25,
           motion=0.05, damping=0.0, kinematics="free", deviator="full", cone=None, overburden=True,
-          initial="field", anderson=Setup.anderson, reuse_rate=None):
+          initial="field", anderson=Setup.anderson, reuse_rate=None, mesh="conformal"):
     """Run the finite-element reference on a scene (a Scene, a shipped name or a path).
 
     resolution: "coarse", "medium" or "fine" (PRESETS). motion: largest move of the surface in
@@ -680,12 +690,19 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     theta0 in degrees | "scene" (model.theta_max_deg; the material initially beyond it is held),
     overburden True | False (False: the yield pressure without rho g depth0, as the radial p0),
     initial "field" | "point-mass" (each ray's kinetic energy the radial model's m v0^2 / 2).
-    The result's `switches` records them."""
+    The result's `switches` records them.
+
+    mesh: how the mesh lines run, at every remesh too (fem2d.mesh): "conformal" (the default:
+    bent so as to meet the ground at right angles; up to 63 deg off the rays from the charge) or
+    "rays" (straight rays from the charge centre; slivers near the corner of ground and far
+    circle). Held to the rays, the continuum wants "rays": on the conformal mesh the misaligned
+    lines stiffen it (docs/validation.md, "The mesh lines across the rays"). The result's `mesh`
+    records it."""
     run = DomeRun(scene, resolution, profile_rises=profile_rises, profile_times=profile_times,
                   frame_times=frame_times, progress=progress, far=far, max_steps=max_steps,
                   remesh_angle=remesh_angle, remesh_ratio=remesh_ratio, motion=motion, damping=damping,
                   kinematics=kinematics, deviator=deviator, cone=cone, overburden=overburden, initial=initial,
-                  anderson=anderson, reuse_rate=reuse_rate)
+                  anderson=anderson, reuse_rate=reuse_rate, mesh=mesh)
     try:
         return _drive(run)
     finally:

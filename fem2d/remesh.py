@@ -53,7 +53,7 @@ def remesh(sim, spec, preset, n_rays=720):
     outer[i_corner] = Rf
     rm = ray_mesh_from_curves(c, th, inner, outer, preset["n_r"], i_corner=i_corner,
                               n_theta_up=preset["n_up"], n_theta_down=preset["n_down"], far_radius=Rf,
-                              max_growth=spec.max_growth)
+                              max_growth=spec.max_growth, method=spec.method)
     m2 = conserve_volume(rm.quadratic(), space, c)
     m2, held = valid_quadratic(rm, m2)
     if held.size:                 # the edges pulled towards their chords keep their shape; the

@@ -22,6 +22,12 @@ reaches that limit slowly (docs/validation.md, "The rays that end on the far cir
 cone inside theta_s every moving ray ends on the ground. The variant's own part is then measured
 at the same theta0 on both sides, and the variant's part from its own cone (theta0 of the scene
 against theta_s) is given apart. Kept in docs/data/consistent-split-corner[-PRESET].json.
+
+`--mesh rays` runs the constrained continuum on meshes whose lines are the straight rays from
+the charge centre (fem2d.solve's mesh="rays"), at the start and at every remesh, instead of
+fem2d's conformal lines, which cross the rays by up to 63 deg (docs/validation.md, "The mesh
+lines across the rays"). Kept in docs/data/consistent-split[-corner][-PRESET]-rays.json; each
+result records its mesh, and a file of the other mesh is refused.
 """
 import argparse
 import json
@@ -56,16 +62,16 @@ def cone_of(scene, how):
 
 def fem_one(job):
     import fem2d
-    (base, H, k), preset, how = job
+    (base, H, k), preset, how, mesh = job
     t = time.perf_counter()
     try:
         sc = scene_of(base, H, k)
-        r = fem2d.solve(sc, preset, kinematics="radial", cone=cone_of(sc, how)[0], progress=False)
+        r = fem2d.solve(sc, preset, kinematics="radial", cone=cone_of(sc, how)[0], progress=False, mesh=mesh)
     except Exception as e:
-        return key(base, H, k), {"outcome": f"error: {e}"}
+        return key(base, H, k), {"outcome": f"error: {e}", "mesh": mesh}
     return key(base, H, k), {"outcome": r.outcome, "crater_radius": r.crater_radius,
                              "breakdown_time": r.breakdown_time, "wall_time": time.perf_counter() - t,
-                             "notes": list(r.notes)}
+                             "notes": list(r.notes), "mesh": mesh}
 
 
 def main(argv=None):
@@ -76,8 +82,11 @@ def main(argv=None):
     ap.add_argument("--cone", default="scene",
                     help="scene: the scene's theta0 (as before); corner: min(theta0, arccos(1 / FAR)), "
                          "in fem2d and the consistent variant alike")
+    ap.add_argument("--mesh", default="conformal",
+                    help="fem2d's mesh lines for the constrained continuum: conformal (fem2d's default) or "
+                         "rays (straight rays from the charge centre)")
     ap.add_argument("--out", default=None,
-                    help="kept results (default docs/data/consistent-split[-corner][-PRESET].json)")
+                    help="kept results (default docs/data/consistent-split[-corner][-PRESET][-rays].json)")
     ap.add_argument("--against", default=None,
                     help="another results file of this script (e.g. the coarse mesh's): a column and a "
                          "summary of the constrained continuum's R+ here against there")
@@ -90,12 +99,18 @@ def main(argv=None):
         raise StudyInputError(f"--preset = {a.preset!r}: allowed are {', '.join(PRESETS)}")
     if a.cone not in ("scene", "corner"):
         raise StudyInputError(f"--cone = {a.cone!r}: allowed are scene, corner")
+    if a.mesh not in ("conformal", "rays"):
+        raise StudyInputError(f"--mesh = {a.mesh!r}: allowed are conformal, rays")
     if a.workers < 1:
         raise StudyInputError(f"--workers = {a.workers}: give at least 1")
     if a.out is None:
         a.out = "docs/data/consistent-split" + ("-corner" if a.cone == "corner" else "") \
-            + ("" if a.preset == "coarse" else f"-{a.preset}") + ".json"
+            + ("" if a.preset == "coarse" else f"-{a.preset}") + ("-rays" if a.mesh == "rays" else "") + ".json"
     done = read_results(a.out, variant_results) or {}
+    other_mesh = sorted({v.get("mesh", "conformal") for v in done.values()} - {a.mesh})
+    if other_mesh:
+        raise StudyInputError(f"--out {a.out}: its results were made on the {other_mesh[0]} mesh, not "
+                              f"--mesh {a.mesh}: give another --out")
     other = None
     if a.against is not None:
         other = read_results(a.against, variant_results)
@@ -109,7 +124,7 @@ def main(argv=None):
     todo = sorted((c for c in cases if key(*c) not in done), key=lambda c: (c[0] != "schooner", -c[1], -c[2]))
     if todo:
         with mp.get_context("fork").Pool(a.workers, initializer=pool_worker_signals) as pool:
-            for kk, v in pool.imap_unordered(fem_one, [(c, a.preset, a.cone) for c in todo]):
+            for kk, v in pool.imap_unordered(fem_one, [(c, a.preset, a.cone, a.mesh) for c in todo]):
                 done[kk] = v
                 write_results(a.out, json.dumps(done, indent=1))
                 print(kk, v.get("outcome"), v.get("crater_radius"), f"{v.get('wall_time', 0):.0f} s", flush=True)

@@ -63,6 +63,8 @@ def _across(state, H):
     (dict(cone="sky"), r"cone = 'sky'"),
     (dict(cone=True), r"cone = True"),
     (dict(cone=float("nan")), r"cone = nan"),
+    (dict(mesh="ray"), r"mesh = 'ray': it must be one of conformal, rays"),
+    (dict(mesh=None), r"mesh = None: it must be one of conformal, rays"),
 ])
 def test_bad_switch_values_are_refused(kw, words):
     with pytest.raises(ValueError, match=words):
@@ -317,6 +319,44 @@ def test_the_leak_benchmark_refuses_a_bad_value_in_one_line(tmp_path, args, says
 
 
 # ------------------------------------------------------------------------------ overburden, cone
+
+
+def _off_the_rays(space, H, theta):
+    """The largest angle [rad] between a mesh vertex (about the charge centre) and the nearest
+    of the rays theta (the triangles' corners: the P2 mesh's p holds the edge midpoints too,
+    and a diagonal's midpoint lies between two rays)."""
+    P = space.mesh.p[:, np.unique(space.mesh.t)]
+    ang = np.arctan2(P[0], P[1] + H)
+    return float(np.max(np.min(np.abs(ang[:, None] - theta[None, :]), axis=1)))
+
+
+def test_the_rays_mesh_keeps_its_lines_on_the_rays_through_steps_and_a_remesh():
+    """mesh = "rays": every vertex on one of the rays from the charge centre (at the preset's
+    angles, fem2d.mesh.ray_angles), after a few steps held to the rays, after a remesh (which
+    takes the spec's method) and more steps; the conformal mesh is not (up to 63 deg off the rays
+    on the coarse preset, docs/validation.md). The result records the mesh."""
+    from fem2d.mesh import ray_angles
+    H = SAND["charge.depth"]
+    theta = ray_angles(math.acos(1.0 / dome.FAR), XCOARSE["n_up"], XCOARSE["n_down"])
+    off = {}
+    for mesh in ("rays", "conformal"):
+        run = dome.DomeRun(SAND, XCOARSE, progress=False, kinematics="radial", mesh=mesh)
+        dt = run.first_dt()
+        worst = _off_the_rays(run.sim.state.space, H, theta)
+        for k in range(2):
+            for _ in range(4):
+                step = run.try_step(dt)
+                assert step is not None, run.notes
+                run.record(step)
+                dt = run.next_dt(step)
+            worst = max(worst, _off_the_rays(run.sim.state.space, H, theta))
+            if k == 0:
+                run.sim = remesh(run.sim, run.spec, run.preset)
+                worst = max(worst, _off_the_rays(run.sim.state.space, H, theta))
+        off[mesh] = worst
+    assert off["rays"] < 1e-9, off
+    assert off["conformal"] > math.radians(1.0), off
+    assert fem2d.solve(SAND, XCOARSE, progress=False, max_steps=1, mesh="rays").mesh == "rays"
 
 
 def test_no_overburden_lowers_tau_y_by_k_rho_g_depth():

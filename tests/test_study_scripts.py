@@ -1,6 +1,7 @@
 """The consistent variant's study scripts (scripts/consistent_*.py, scripts/_study.py) as a user
 meets them: a bad value or an --out that is not theirs is one line and exit 2, the user's file
 untouched; a real Ctrl-C ends with 130, one line, no traceback, no temporary copy left."""
+import json
 import os
 import signal
 import subprocess
@@ -31,6 +32,7 @@ def _run(args, cwd):
     (["consistent_split.py", "--preset", "huge"], "--preset = 'huge': allowed are coarse, medium, fine"),
     (["consistent_split.py", "--cone", "sky"], "--cone = 'sky': allowed are scene, corner"),
     (["consistent_split.py", "--workers", "0"], "--workers = 0: give at least 1"),
+    (["consistent_split.py", "--mesh", "ray"], "--mesh = 'ray': allowed are conformal, rays"),
     (["consistent_split.py", "--out", "nodir/x.json"], "it cannot be written there"),
     (["validity_map.py", "--resolution", "huge"], "--resolution = 'huge': allowed are coarse, medium, fine"),
     (["validity_map.py", "--workers", "0"], "--workers = 0: give at least 1"),
@@ -54,6 +56,21 @@ def test_an_out_that_is_a_users_file_or_folder_is_refused_and_kept(tmp_path):
         assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert notes.read_text() == "my notes\n" and (tmp_path / "mine" / "a.txt").read_text() == "a\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine", "notes.txt"]
+
+
+def test_the_split_refuses_to_add_results_of_the_other_mesh_and_keeps_the_file(tmp_path):
+    """--mesh rays with an --out whose results were made on the conformal mesh (an entry without
+    "mesh" is of that mesh, as every file before the option), and the other way round: one line,
+    exit 2, before any run, the file as it was."""
+    for mine, mesh in (({"outcome": "ejection", "crater_radius": 0.1}, "rays"),
+                       ({"outcome": "ejection", "crater_radius": 0.1, "mesh": "rays"}, "conformal")):
+        out = tmp_path / "split.json"
+        text = json.dumps({"sand-404|0.06|0.3": mine}, indent=1)
+        out.write_text(text)
+        r = _run(["consistent_split.py", "--mesh", mesh, "--out", str(out)], tmp_path)
+        assert r.returncode == 2 and f"not --mesh {mesh}: give another --out" in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+        assert out.read_text() == text and sorted(p.name for p in tmp_path.iterdir()) == ["split.json"]
 
 
 @pytest.mark.parametrize("script", ["consistent_split.py", "validity_map.py"])
