@@ -318,6 +318,34 @@ def test_the_leak_benchmark_refuses_a_bad_value_in_one_line(tmp_path, args, says
     assert len(r.stderr.strip().splitlines()) == 1 and r.stdout == "" and list(tmp_path.iterdir()) == []
 
 
+def _mesh_lines(args, cwd):
+    import subprocess
+    import sys
+    from pathlib import Path
+    script = Path(__file__).resolve().parent.parent / "benchmarks" / "fem2d_mesh_lines.py"
+    return subprocess.run([sys.executable, str(script), *args], cwd=cwd, capture_output=True, text=True, timeout=120)
+
+
+def test_the_mesh_lines_benchmark_measures_the_angle_to_the_rays(tmp_path):
+    """benchmarks/fem2d_mesh_lines.py on the coarse preset: the rays mesh's lines 0 deg off the
+    rays, the conformal ones 5-15 deg in the median and beyond 45 deg at the most (docs/fem2d.md
+    gives 9.6 and 63 deg for sand-404); slivers only on the rays mesh; a bad value one line, exit 2."""
+    r = _mesh_lines(["--scenes", "sand-404", "--presets", "coarse"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    rows = {line.split("|")[3].strip(): [c.strip() for c in line.split("|")[4:6]]
+            for line in r.stdout.splitlines() if line.startswith("| sand-404 | coarse |")}
+    assert sorted(rows) == ["conformal", "rays"], r.stdout
+    med, _, top = (float(x) for x in rows["conformal"][0].split("/"))
+    assert 5.0 < med < 15.0 and top > 45.0, rows
+    assert [float(x) for x in rows["rays"][0].split("/")] == [0.0, 0.0, 0.0], rows
+    assert float(rows["rays"][1]) < 10.0 < float(rows["conformal"][1]), rows
+    for args, says in ((["--presets", "huge"], "--presets: 'huge' is not a preset"),
+                       (["--scenes", "nowhere"], "--scenes:")):
+        r = _mesh_lines(args, tmp_path)
+        assert r.returncode == 2 and says in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and r.stdout == "" and list(tmp_path.iterdir()) == []
+
+
 # ------------------------------------------------------------------------------ overburden, cone
 
 
