@@ -693,7 +693,7 @@ def solve(scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), pr
     The result's `switches` records them.
 
     mesh: how the mesh lines run, at every remesh too (fem2d.mesh): "conformal" (the default:
-    bent so as to meet the ground at right angles; up to 63 deg off the rays from the charge) or
+    bent so as to meet the ground at right angles; up to 62-72 deg off the rays from the charge) or
     "rays" (straight rays from the charge centre; slivers near the corner of ground and far
     circle). Held to the rays, the continuum wants "rays": on the conformal mesh the misaligned
     lines stiffen it (docs/validation.md, "The mesh lines across the rays"). The result's `mesh`

@@ -25,7 +25,7 @@ against theta_s) is given apart. Kept in docs/data/consistent-split-corner[-PRES
 
 `--mesh rays` runs the constrained continuum on meshes whose lines are the straight rays from
 the charge centre (fem2d.solve's mesh="rays"), at the start and at every remesh, instead of
-fem2d's conformal lines, which cross the rays by up to 63 deg (docs/validation.md, "The mesh
+fem2d's conformal lines, which cross the rays by up to 62-72 deg (docs/validation.md, "The mesh
 lines across the rays"). Kept in docs/data/consistent-split[-corner][-PRESET]-rays.json; each
 result records its mesh, and a file of the other mesh is refused.
 """

@@ -361,12 +361,12 @@ def _off_the_rays(space, H, theta):
 def test_the_rays_mesh_keeps_its_lines_on_the_rays_through_steps_and_a_remesh():
     """mesh = "rays": every vertex on one of the rays from the charge centre (at the preset's
     angles, fem2d.mesh.ray_angles), after a few steps held to the rays, after a remesh (which
-    takes the spec's method) and more steps; the conformal mesh is not (up to 63 deg off the rays
-    on the coarse preset, docs/validation.md). The result records the mesh."""
+    takes the spec's method) and more steps; the conformal mesh is not, at the start nor after
+    its remesh (up to 62-72 deg off the rays, docs/fem2d.md). The result records the mesh."""
     from fem2d.mesh import ray_angles
     H = SAND["charge.depth"]
     theta = ray_angles(math.acos(1.0 / dome.FAR), XCOARSE["n_up"], XCOARSE["n_down"])
-    off = {}
+    off, remeshed = {}, {}
     for mesh in ("rays", "conformal"):
         run = dome.DomeRun(SAND, XCOARSE, progress=False, kinematics="radial", mesh=mesh)
         dt = run.first_dt()
@@ -380,10 +380,11 @@ def test_the_rays_mesh_keeps_its_lines_on_the_rays_through_steps_and_a_remesh():
             worst = max(worst, _off_the_rays(run.sim.state.space, H, theta))
             if k == 0:
                 run.sim = remesh(run.sim, run.spec, run.preset)
-                worst = max(worst, _off_the_rays(run.sim.state.space, H, theta))
+                remeshed[mesh] = _off_the_rays(run.sim.state.space, H, theta)
+                worst = max(worst, remeshed[mesh])
         off[mesh] = worst
     assert off["rays"] < 1e-9, off
-    assert off["conformal"] > math.radians(1.0), off
+    assert remeshed["conformal"] > math.radians(1.0), remeshed        # a remesh keeps conformal lines conformal
     assert fem2d.solve(SAND, XCOARSE, progress=False, max_steps=1, mesh="rays").mesh == "rays"
 
 
