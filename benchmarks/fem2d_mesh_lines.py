@@ -28,16 +28,6 @@ def line_angles(rm, H):
     return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))), np.degrees(np.arctan2(mid[0], mid[1]))
 
 
-def element_angles(m):
-    """Each triangle's smallest angle [deg] and its centroid."""
-    x = [m.p[:, m.t[k]] for k in range(3)]
-    ang = []
-    for k in range(3):
-        u, v = x[(k + 1) % 3] - x[k], x[(k + 2) % 3] - x[k]
-        ang.append(np.degrees(np.arctan2(np.abs(u[0] * v[1] - u[1] * v[0]), u[0] * v[0] + u[1] * v[1])))
-    return np.min(ang, axis=0), m.p[:, m.t].mean(axis=1)
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", default="sand-404,schooner")
@@ -45,7 +35,8 @@ def main(argv=None):
     a = ap.parse_args(argv)
     import radial
     from fem2d import dome
-    from fem2d.presets import PRESETS
+    from fem2d.mesh import triangle_angles
+    from fem2d.presets import MESH_METHODS, PRESETS
     presets = a.presets.split(",")
     bad = [p for p in presets if p not in PRESETS]
     if bad:
@@ -64,11 +55,11 @@ def main(argv=None):
     for sc in scenes:
         H = sc.values["charge.depth"]
         for preset in presets:
-            for method in dome.MESH_METHODS:
+            for method in MESH_METHODS:
                 rm, spec, _ = dome.scene_mesh(sc, preset, method=method)
                 off, th = line_angles(rm, H)
                 up = off[th < corner]
-                amin, cen = element_angles(rm.mesh)
+                amin, cen = triangle_angles(rm.mesh.p, rm.mesh.t).min(axis=0), rm.mesh.p[:, rm.mesh.t].mean(axis=1)
                 thc = np.degrees(np.arctan2(cen[0], cen[1] + H))
                 R = np.hypot(cen[0], cen[1] + H) / H
                 b = amin < 10.0
@@ -80,4 +71,8 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:
+        print("fem2d_mesh_lines.py: interrupted", file=sys.stderr)
+        sys.exit(130)

@@ -53,7 +53,7 @@ from radial.problem import CraterResult, Profile, cavity_pressure_at_start, char
     rise_label
 
 from .mesh import RayMeshSpec, quality, ray_mesh
-from .presets import PRESETS
+from .presets import MESH_METHODS, PRESETS
 from .stepper import Material, Setup, Simulation, State, StepFailed, dof_positions
 from .switches import DEFAULTS as SWITCH_DEFAULTS
 from .switches import angle_from_vertical, check_switches, point_mass_factor
@@ -163,9 +163,6 @@ def scene_setup(scene, switches=None):
         setup.cone = None if switches["cone"] is None else math.radians(switches["cone"])
         setup.overburden = switches["overburden"]
     return setup, p1_0
-
-
-MESH_METHODS = ("conformal", "rays")
 
 
 def scene_mesh(scene, resolution, far=FAR, method="conformal"):

@@ -74,6 +74,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 import skfem
 
+from .presets import MESH_METHODS
+
 __all__ = [
     "BOUNDARY_NAMES",
     "RayMeshSpec",
@@ -84,12 +86,13 @@ __all__ = [
     "boundary_facets_by_vertices",
     "distances_along_rays",
     "signed_areas",
+    "triangle_angles",
     "quality",
 ]
 
 #: The boundary names set on every mesh made here.
 BOUNDARY_NAMES = ("axis", "cavity", "surface", "far")
-_METHODS = ("conformal", "rays")
+_METHODS = MESH_METHODS
 
 
 # ----------------------------------------------------------------------------- specification
@@ -265,6 +268,17 @@ def signed_areas(p: np.ndarray, t: np.ndarray) -> np.ndarray:
     return 0.5 * ((x1[0] - x0[0]) * (x2[1] - x0[1]) - (x2[0] - x0[0]) * (x1[1] - x0[1]))
 
 
+def triangle_angles(p: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The three angles (deg) of each triangle t (3, n) of the points p (2, m): (3, n)."""
+    x = [p[:, t[k]] for k in range(3)]
+    ang = []
+    for k in range(3):
+        u, v = x[(k + 1) % 3] - x[k], x[(k + 2) % 3] - x[k]
+        ang.append(np.degrees(np.arctan2(np.abs(u[0] * v[1] - u[1] * v[0]),
+                                         u[0] * v[0] + u[1] * v[1])))
+    return np.array(ang)
+
+
 def quality(mesh) -> dict:
     """Triangle quality: min/max angle (deg), max aspect ratio, min signed area, inverted count.
 
@@ -275,12 +289,7 @@ def quality(mesh) -> dict:
     A = signed_areas(p, t)
     x = [p[:, t[k]] for k in range(3)]
     L = np.array([np.hypot(*(x[(k + 2) % 3] - x[(k + 1) % 3])) for k in range(3)])
-    ang = []
-    for k in range(3):
-        u, v = x[(k + 1) % 3] - x[k], x[(k + 2) % 3] - x[k]
-        ang.append(np.degrees(np.arctan2(np.abs(u[0] * v[1] - u[1] * v[0]),
-                                         u[0] * v[0] + u[1] * v[1])))
-    ang = np.array(ang)
+    ang = triangle_angles(p, t)
     with np.errstate(divide="ignore"):
         aspect = np.where(A != 0, L.max(axis=0) ** 2 / (2.0 * np.abs(A)) * (math.sqrt(3) / 2),
                           np.inf)

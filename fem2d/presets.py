@@ -13,7 +13,11 @@ keeps it longer: Schooner medium 0.58 of the time at 0.85 against 0.5, R+ within
 spread; coarse gains nothing measurable (docs/performance.md, "Keeping the factorisation longer
 on the medium mesh"). fine was not measured and keeps 0.5."""
 
-__all__ = ["PRESETS"]
+__all__ = ["PRESETS", "MESH_METHODS"]
+
+#: How the mesh lines run (fem2d.mesh's constructions; fem2d.solve's mesh): "conformal", bent to
+#: meet the ground at right angles (the default), or "rays", the straight rays from the charge.
+MESH_METHODS = ("conformal", "rays")
 
 PRESETS = {
     "coarse": dict(n_up=24, n_down=8, growth=1.44, reuse_rate=0.5),

@@ -94,13 +94,13 @@ def main(argv=None):
                     help="run only the variants where the full reference ejects (the others have no "
                          "parts to split: the deep Schooner rows, which take longest)")
     a = ap.parse_args(argv)
-    from fem2d.presets import PRESETS
+    from fem2d.presets import MESH_METHODS, PRESETS
     if a.preset not in PRESETS:
         raise StudyInputError(f"--preset = {a.preset!r}: allowed are {', '.join(PRESETS)}")
     if a.cone not in ("scene", "corner"):
         raise StudyInputError(f"--cone = {a.cone!r}: allowed are scene, corner")
-    if a.mesh not in ("conformal", "rays"):
-        raise StudyInputError(f"--mesh = {a.mesh!r}: allowed are conformal, rays")
+    if a.mesh not in MESH_METHODS:
+        raise StudyInputError(f"--mesh = {a.mesh!r}: allowed are {', '.join(MESH_METHODS)}")
     if a.workers < 1:
         raise StudyInputError(f"--workers = {a.workers}: give at least 1")
     if a.out is None:

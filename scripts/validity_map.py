@@ -55,7 +55,7 @@ def fem_one(args):
     import fem2d
     t = time.perf_counter()
     try:
-        r = fem2d.solve(scene_of(base, H, k), resolution, profile_rises=(RISE,))
+        r = fem2d.solve(scene_of(base, H, k), resolution, profile_rises=(RISE,), progress=False)   # the script prints a line a variant
     except Exception as e:           # a failed variant is recorded, not hidden
         return key(base, H, k), {"outcome": f"error: {e}"}
     p = profile_at(r, H)

@@ -61,11 +61,17 @@ def test_an_out_that_is_a_users_file_or_folder_is_refused_and_kept(tmp_path):
 def test_the_split_refuses_to_add_results_of_the_other_mesh_and_keeps_the_file(tmp_path):
     """--mesh rays with an --out whose results were made on the conformal mesh (an entry without
     "mesh" is of that mesh, as every file before the option), and the other way round: one line,
-    exit 2, before any run, the file as it was."""
+    exit 2, before any run, the file as it was. The file holds every variant of the map, so that
+    without the check the script would run nothing and print its table (exit 0), not fem2d."""
+    sys.path.insert(0, str(SCRIPTS))
+    try:
+        from validity_map import key, variants
+    finally:
+        sys.path.remove(str(SCRIPTS))
     for mine, mesh in (({"outcome": "ejection", "crater_radius": 0.1}, "rays"),
                        ({"outcome": "ejection", "crater_radius": 0.1, "mesh": "rays"}, "conformal")):
         out = tmp_path / "split.json"
-        text = json.dumps({"sand-404|0.06|0.3": mine}, indent=1)
+        text = json.dumps({key(*v): mine for v in variants()}, indent=1)
         out.write_text(text)
         r = _run(["consistent_split.py", "--mesh", mesh, "--out", str(out)], tmp_path)
         assert r.returncode == 2 and f"not --mesh {mesh}: give another --out" in r.stderr, r.stderr
