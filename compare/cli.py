@@ -4,7 +4,7 @@
     compare run SCENE [--only radial|radial_consistent|fem2d] [--resolution coarse|medium|fine] [--cells N] [--out DIR]
     compare convergence SCENE [--cells 25,50,...] [--resolutions coarse,medium,fine] [--out DIR] [--reuse]
     compare sweep SPEC [--out DIR] [--scheduler ADDRESS] [--workers N]
-    compare decompose SCENE [--resolution coarse|medium|fine] [--cells N] [--out DIR]
+    compare decompose SCENE [--resolution coarse|medium|fine] [--mesh conformal|rays] [--cells N] [--out DIR]
     compare calibrate SPEC [--out DIR] [--workers N | --scheduler ADDRESS]
     compare docs [PAGE] [--path]
     (-q quiet, -v verbose: before or after the command)
@@ -24,6 +24,8 @@ import radial
 from radial.scene import SceneError, load_scene, scene_names
 
 from .errors import EnvironmentFailure, UsageError
+from fem2d.presets import MESH_METHODS
+
 from .names import DECOMPOSE_RESOLUTION, DEFAULT_RESOLUTION, MODELS, RADIAL_CELLS, RESOLUTIONS
 from .outputs import OutputError
 
@@ -188,6 +190,10 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("scene", help="a shipped scene's name or a path to a TOML file")
     d.add_argument("--resolution", type=_choice(RESOLUTIONS), default=DECOMPOSE_RESOLUTION, metavar=res,
                    help=f"fem2d mesh preset of every fem2d link (default: {DECOMPOSE_RESOLUTION}; seven fem2d runs)")
+    d.add_argument("--mesh", type=_choice(MESH_METHODS), default="conformal", metavar="|".join(MESH_METHODS),
+                   help="fem2d's mesh lines in every fem2d link: conformal (default) or rays, the straight rays "
+                   "from the charge (the constrained links' answers on the coarse mesh then near the conformal "
+                   "medium mesh's, at a quarter of its time; docs/validation.md)")
     d.add_argument("--cells", type=_cells, default=200, metavar="N", help="radial model: cells in theta (default 200)")
     d.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default runs/<scene name>-decompose/)")
@@ -241,7 +247,8 @@ def cmd_decompose(args) -> int:
     from .decompose import DECOMPOSITION_FAILED, run_decompose
     scene = load_scene(args.scene)
     out = args.out if args.out is not None else Path("runs") / f"{scene.name}-decompose"
-    d = run_decompose(scene, out, resolution=args.resolution, cells=args.cells, force=args.force, echo=echo)
+    d = run_decompose(scene, out, resolution=args.resolution, cells=args.cells, force=args.force, echo=echo,
+                      mesh=args.mesh)
     return 0 if d["summary"]["status"] == "ok" else DECOMPOSITION_FAILED
 
 

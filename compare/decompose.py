@@ -123,13 +123,14 @@ def commit() -> str | None:
         return None
 
 
-def check_switches():
-    """fem2d.solve must take the switches (EnvironmentFailure, exit 2, before any work)."""
+def check_switches(mesh="conformal"):
+    """fem2d.solve must take the switches, and the mesh when it is not the default
+    (EnvironmentFailure, exit 2, before any work)."""
     import fem2d
     params = inspect.signature(fem2d.solve).parameters
     if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
         return
-    missing = [k for k in SWITCHES if k not in params]
+    missing = [k for k in (*SWITCHES, *(("mesh",) if mesh != "conformal" else ())) if k not in params]
     if missing:
         raise EnvironmentFailure(f"compare decompose: this fem2d.solve has no switch {', '.join(missing)} "
                                  f"(it needs fem2d.solve(..., {', '.join(f'{k}=' for k in SWITCHES)}))")
@@ -142,11 +143,13 @@ def profile_rises(scene):
     return tuple(sorted({f for f in RISES if f < br - 1e-12} | {br}))
 
 
-def _solve(link, scene, resolution, rises):
-    """Run one link: (result, wall time)."""
+def _solve(link, scene, resolution, rises, mesh="conformal"):
+    """Run one link: (result, wall time). mesh: fem2d's mesh lines (fem2d.solve's mesh)."""
     if link.model == "fem2d":
         import fem2d
         kw = {k: v for k, v in link.switches.items() if v != SWITCHES[k]}     # the defaults are not passed
+        if mesh != "conformal":
+            kw["mesh"] = mesh
         res = fem2d.solve(scene, resolution=resolution, profile_rises=rises, **kw)
         return res, float(res.wall_time)
     s = radial_scene(scene, link.model)
@@ -173,7 +176,8 @@ def _record(link, index, res=None, wall=None, error=None):
                         "x": np.asarray(p.x, float).tolist(), "z": np.asarray(p.z, float).tolist()}
                        for p in (getattr(res, "profiles", None) or []) if not p.label.startswith("t=")])
     if link.model == "fem2d":
-        e.update(dofs=int(getattr(res, "dofs", 0) or 0), volume_drift=float(getattr(res, "volume_drift", math.nan)))
+        e.update(dofs=int(getattr(res, "dofs", 0) or 0), volume_drift=float(getattr(res, "volume_drift", math.nan)),
+                 mesh=str(getattr(res, "mesh", "conformal")))
         used = getattr(res, "switches", None)          # what fem2d says it ran with (FemResult.switches)
         if isinstance(used, dict):
             e["switches_used"] = dict(used)
@@ -281,6 +285,8 @@ def table(d) -> str:
     es, sm = d["links"], d["summary"]
     res = d["resolution"]
     res_text = res if isinstance(res, str) else "custom mesh " + ", ".join(f"{k} = {v:g}" for k, v in res.items())
+    if d.get("mesh", "conformal") != "conformal":
+        res_text += f", mesh lines {d['mesh']} (fem2d.solve's mesh = {d['mesh']!r}, every fem2d link)"
     L = [f"# Decomposition of the radial model's gap: {d['scene']}", "",
          f"fem2d at {res_text}, the radial model at {d['cells']} cells. Each link of the chain adds one switch of "
          "fem2d.solve to the previous link's; the part of link k is (R+_k - R+_(k-1)) / R+_0, in percentage points "
@@ -326,7 +332,7 @@ def table(d) -> str:
 
 CSV_COLUMNS = ("row", "key", "label", "model", "chain", *SWITCHES, "variant", "cells", "outcome", "crater_radius",
                "crater_radius_final", "breakdown_time", "apex_velocity", "wall_time", "part_pp", "vs_reference_pp",
-               "profile_max_diff_over_H", "profile_diff_at_breakdown_over_H", "error")
+               "profile_max_diff_over_H", "profile_diff_at_breakdown_over_H", "error", "mesh")
 
 
 def csv_text(d) -> str:
@@ -425,16 +431,21 @@ def _progress_line(*a):
 
 
 def run_decompose(scene, out, resolution=DECOMPOSE_RESOLUTION, cells=200, force=False, echo=print,
-                  progress=_progress_line, extras=True) -> dict:
+                  progress=_progress_line, extras=True, mesh="conformal") -> dict:
     """The decomposition of a scene into the folder out (the policy of compare.outputs: new,
     empty or an earlier `compare decompose` output; force: or another compare command's).
     resolution: fem2d's preset, or a dict preset (n_up, n_down, growth; the tests' coarser
-    mesh); extras: also the two rows beside the chain (the command always has them). Returns
+    mesh); extras: also the two rows beside the chain (the command always has them); mesh: the
+    mesh lines of every fem2d link (fem2d.solve's mesh: "conformal", the default, or "rays", the
+    rays from the charge: docs/validation.md, "The mesh lines across the rays"). Returns
     decompose.json's dict; its summary's status is "ok" or "undefined"."""
     from .outputs import InPlace, signals_held
     from .run import _have, code_version
     import os
-    check_switches()
+    from fem2d.presets import MESH_METHODS
+    if mesh not in MESH_METHODS:
+        raise ValueError(f"compare decompose: mesh = {mesh!r}; it must be one of {', '.join(MESH_METHODS)}")
+    check_switches(mesh)
     folder = InPlace(out, "decompose", force=force)            # refuses a folder that is not ours, before any work
     if "decompose.png" in folder.files:                          # no figure of an earlier run beside new numbers
         folder.remove("decompose.png")
@@ -443,7 +454,7 @@ def run_decompose(scene, out, resolution=DECOMPOSE_RESOLUTION, cells=200, force=
     rises = profile_rises(scene)
     bl = rise_label(float(scene["model.breakdown_rise"]))
     d = {"scene": scene.name, "resolution": resolution if isinstance(resolution, str) else dict(resolution),
-         "cells": cells, "H": H, "breakdown_label": bl, "complete": False, "extras": bool(extras), "commit": commit(),
+         "cells": cells, "mesh": mesh, "H": H, "breakdown_label": bl, "complete": False, "extras": bool(extras), "commit": commit(),
          "code_version": code_version(), "switch_defaults": dict(SWITCHES), "links": [], "summary": {}}
     entries = {}
     order = [i for i, lk in enumerate(links) if lk.model != "fem2d"] + \
@@ -465,7 +476,7 @@ def run_decompose(scene, out, resolution=DECOMPOSE_RESOLUTION, cells=200, force=
             progress(f"decompose {scene.name} [{n}/{len(links)}] {_row_id({'index': i, 'chain': lk.chain})}. "
                      f"{lk.label}: {what} ...")
             try:
-                res, wall = _solve(lk, scene, resolution, rises)
+                res, wall = _solve(lk, scene, resolution, rises, mesh)
                 e = _record(lk, i, res, wall)
             except KeyboardInterrupt as ki:
                 import fem2d

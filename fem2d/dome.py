@@ -125,6 +125,8 @@ class FemResult(CraterResult):
                "min_angle_deg": float(self.min_angle_deg), "min_jacobian_ratio": float(self.min_jacobian_ratio)}
         if self.switched():                    # the continuum's metrics stay as they were
             out["switches"] = dict(self.switches)
+        if self.mesh != "conformal":           # ... and so does the default mesh's
+            out["mesh"] = self.mesh
         return out
 
     def _summary_extra(self):
@@ -135,6 +137,8 @@ class FemResult(CraterResult):
         if self.switched():
             lines.append("  switches towards the radial model " +
                          ", ".join(f"{k} = {v!r}" for k, v in self.switched().items()))
+        if self.mesh != "conformal":
+            lines.append(f"  mesh lines                       {self.mesh} (solve's mesh)")
         return lines
 
 

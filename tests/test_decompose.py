@@ -62,13 +62,14 @@ class StandIn:
     as a frozenset), to an exception or an outcome word; every call recorded."""
 
     def __init__(self, fail=None, no_crater=None):
-        self.calls, self.fail, self.no_crater = [], fail or {}, no_crater or {}
+        self.calls, self.fail, self.no_crater, self.meshes = [], fail or {}, no_crater or {}, []
 
     def __call__(self, scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
                  frame_times=(), progress=None, kinematics="free", deviator="full", cone=None, overburden=True,
-                 initial="field"):
+                 initial="field", mesh="conformal"):
         sw = dict(kinematics=kinematics, deviator=deviator, cone=cone, overburden=overburden, initial=initial)
         self.calls.append(sw)
+        self.meshes.append(mesh)
         outcome = "ejection"
         for cond, what in self.fail.items():
             if (cond == frozenset(sw.items())) if isinstance(cond, frozenset) else sw[cond[0]] == cond[1]:
@@ -84,7 +85,7 @@ class StandIn:
                             x=surface(f * H, R or 0.05)[0], z=surface(f * H, R or 0.05)[1]) for f in profile_rises]
         return SimpleNamespace(outcome=outcome, crater_radius=R, crater_radius_final=1.1 * R, breakdown_time=0.02,
                                apex_velocity=3.0, wall_time=1.5, dofs=1234, steps=10, notes=[], volume_drift=1e-6,
-                               profiles=profiles)
+                               profiles=profiles, mesh=mesh)
 
 
 @pytest.fixture
@@ -164,6 +165,25 @@ def test_parts_add_up_to_the_gap(tmp_path, stand_in, capsys):
     err = capsys.readouterr().err
     assert sum(1 for ln in err.splitlines() if ln.startswith("decompose sand-404 [") and "R+" in ln) == 9
     assert json.loads((out / MARKER).read_text())["command"] == "decompose"
+
+
+def test_the_mesh_option_reaches_every_fem2d_link_and_is_recorded(tmp_path, stand_in):
+    """--mesh rays: every fem2d link runs on the rays mesh (fem2d.solve(..., mesh="rays")), and
+    decompose.json, .csv and .md say so; without it fem2d gets no mesh (its default)."""
+    s = stand_in()
+    assert main(["decompose", "sand-404", "--cells", "50", "--out", str(tmp_path / "c")]) == 0
+    assert s.meshes == ["conformal"] * 7
+    d = json.loads((tmp_path / "c" / "decompose.json").read_text())
+    assert d["mesh"] == "conformal" and "mesh lines" not in (tmp_path / "c" / "decompose.md").read_text()
+    s = stand_in()
+    assert main(["decompose", "sand-404", "--cells", "50", "--mesh", "rays", "--out", str(tmp_path / "r")]) == 0
+    assert s.meshes == ["rays"] * 7 and s.calls == CHAIN_SWITCHES + [CONSISTENT_FEM]
+    d = json.loads((tmp_path / "r" / "decompose.json").read_text())
+    assert d["mesh"] == "rays"
+    assert [e.get("mesh") for e in d["links"] if e["model"] == "fem2d"] == ["rays"] * 7
+    assert "mesh lines rays" in (tmp_path / "r" / "decompose.md").read_text()
+    table = list(csv.DictReader(open(tmp_path / "r" / "decompose.csv")))
+    assert [r["mesh"] for r in table if r["model"] == "fem2d"] == ["rays"] * 7
 
 
 def test_a_failed_link_makes_its_parts_undefined(tmp_path, stand_in, capsys):
@@ -270,6 +290,7 @@ def test_fem2d_without_the_switches_is_said_before_any_work(tmp_path, monkeypatc
     (["decompose", "no-such-scene"], ["no-such-scene", "Shipped scenes"]),
     (["decompose", "sand-404", "--resolution", "ultra"], ["coarse, medium, fine"]),
     (["decompose", "sand-404", "--cells", "3"], ["--cells", "10 to 5000"]),
+    (["decompose", "sand-404", "--mesh", "ray"], ["--mesh", "conformal, rays", "did you mean 'rays'"]),
 ])
 def test_bad_input_exits_2(tmp_path, monkeypatch, capsys, args, words):
     monkeypatch.chdir(tmp_path)

@@ -385,7 +385,11 @@ def test_the_rays_mesh_keeps_its_lines_on_the_rays_through_steps_and_a_remesh():
         off[mesh] = worst
     assert off["rays"] < 1e-9, off
     assert remeshed["conformal"] > math.radians(1.0), remeshed        # a remesh keeps conformal lines conformal
-    assert fem2d.solve(SAND, XCOARSE, progress=False, max_steps=1, mesh="rays").mesh == "rays"
+    r = fem2d.solve(SAND, XCOARSE, progress=False, max_steps=1, mesh="rays")
+    assert r.mesh == "rays"
+    assert r.metrics()["mesh"] == "rays" and "mesh lines                       rays" in r.summary(), r.summary()
+    c = fem2d.solve(SAND, XCOARSE, progress=False, max_steps=1)
+    assert c.mesh == "conformal" and "mesh" not in c.metrics() and "mesh lines" not in c.summary()
 
 
 def test_no_overburden_lowers_tau_y_by_k_rho_g_depth():
