@@ -10,7 +10,8 @@ assumption that is left where the variant misses the goal of issue 15.
     python scripts/consistent_split.py [--workers 2] [--preset coarse] [--out docs/data/consistent-split.json]
 
 `--preset medium` runs the constrained continuum on fem2d's medium mesh (kept by default in
-docs/data/consistent-split-medium.json); the full reference stays the map's (coarse, which moves
+docs/data/consistent-split-medium.json; `--preset mid`: a mesh between coarse and medium, 34 / 11
+lines); the full reference stays the map's (coarse, which moves
 by 0.01% for sand-404 and 0.17% for Schooner from coarse to medium, docs/validation.md).
 
 `--cone corner` holds the material beyond the corner angle theta_s = arccos(1 / FAR) (82.8 deg:
@@ -60,9 +61,15 @@ def cone_of(scene, how):
     return c, c
 
 
+# a mesh between fem2d's coarse and medium presets (34 / 11 lines, the layers' growth 1.44^0.71):
+# the intermediate mesh of docs/validation.md ("The mesh lines across the rays")
+MID = dict(n_up=34, n_down=11, growth=1.44 ** 0.5 ** 0.5, reuse_rate=0.5)
+
+
 def fem_one(job):
     import fem2d
     (base, H, k), preset, how, mesh = job
+    preset = MID if preset == "mid" else preset
     t = time.perf_counter()
     try:
         sc = scene_of(base, H, k)
@@ -78,7 +85,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--preset", default="coarse",
-                    help="fem2d's mesh preset for the constrained continuum (default %(default)s)")
+                    help="fem2d's mesh preset for the constrained continuum (default %(default)s), or mid: "
+                         "34 / 11 lines, between coarse and medium")
     ap.add_argument("--cone", default="scene",
                     help="scene: the scene's theta0 (as before); corner: min(theta0, arccos(1 / FAR)), "
                          "in fem2d and the consistent variant alike")
@@ -95,8 +103,8 @@ def main(argv=None):
                          "parts to split: the deep Schooner rows, which take longest)")
     a = ap.parse_args(argv)
     from fem2d.presets import MESH_METHODS, PRESETS
-    if a.preset not in PRESETS:
-        raise StudyInputError(f"--preset = {a.preset!r}: allowed are {', '.join(PRESETS)}")
+    if a.preset not in (*PRESETS, "mid"):
+        raise StudyInputError(f"--preset = {a.preset!r}: allowed are {', '.join(PRESETS)}, mid")
     if a.cone not in ("scene", "corner"):
         raise StudyInputError(f"--cone = {a.cone!r}: allowed are scene, corner")
     if a.mesh not in MESH_METHODS:
