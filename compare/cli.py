@@ -192,8 +192,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"fem2d mesh preset of every fem2d link (default: {DECOMPOSE_RESOLUTION}; seven fem2d runs)")
     d.add_argument("--mesh", type=_choice(MESH_METHODS), default="conformal", metavar="|".join(MESH_METHODS),
                    help="fem2d's mesh lines in every fem2d link: conformal (default) or rays, the straight rays "
-                   "from the charge (the constrained links' answers on the coarse mesh then near the conformal "
-                   "medium mesh's, at a quarter of its time; docs/validation.md)")
+                   "from the charge (held to the rays with the full deviator, link 1 and row a, the coarse "
+                   "rays mesh lands near the conformal medium mesh's answers; the ray-shear links do not; "
+                   "more of its runs fail; docs/validation.md, 'The decomposition on the rays mesh')")
     d.add_argument("--cells", type=_cells, default=200, metavar="N", help="radial model: cells in theta (default 200)")
     d.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default runs/<scene name>-decompose/)")

@@ -130,10 +130,11 @@ def check_switches(mesh="conformal"):
     params = inspect.signature(fem2d.solve).parameters
     if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
         return
-    missing = [k for k in (*SWITCHES, *(("mesh",) if mesh != "conformal" else ())) if k not in params]
+    needed = (*SWITCHES, *(("mesh",) if mesh != "conformal" else ()))
+    missing = [k for k in needed if k not in params]
     if missing:
         raise EnvironmentFailure(f"compare decompose: this fem2d.solve has no switch {', '.join(missing)} "
-                                 f"(it needs fem2d.solve(..., {', '.join(f'{k}=' for k in SWITCHES)}))")
+                                 f"(it needs fem2d.solve(..., {', '.join(f'{k}=' for k in needed)}))")
 
 
 def profile_rises(scene):
@@ -160,10 +161,13 @@ def _solve(link, scene, resolution, rises, mesh="conformal"):
     return res, wall
 
 
-def _record(link, index, res=None, wall=None, error=None):
-    """A link's entry of decompose.json (without the parts, see decomposition)."""
+def _record(link, index, res=None, wall=None, error=None, mesh="conformal"):
+    """A link's entry of decompose.json (without the parts, see decomposition). mesh: the mesh
+    lines the link was asked to run on (fem2d links; the result's own record wins)."""
     e = {"index": index, "key": link.key, "label": link.label, "model": link.model, "chain": link.chain,
          "added": link.added, "switches": dict(link.switches)}
+    if link.model == "fem2d":
+        e["mesh"] = mesh
     if res is None:
         e.update(outcome="error", error=error, crater_radius=None, crater_radius_final=None, breakdown_time=None,
                  apex_velocity=None, wall_time=wall, profiles=[])
@@ -177,7 +181,7 @@ def _record(link, index, res=None, wall=None, error=None):
                        for p in (getattr(res, "profiles", None) or []) if not p.label.startswith("t=")])
     if link.model == "fem2d":
         e.update(dofs=int(getattr(res, "dofs", 0) or 0), volume_drift=float(getattr(res, "volume_drift", math.nan)),
-                 mesh=str(getattr(res, "mesh", "conformal")))
+                 mesh=str(getattr(res, "mesh", mesh)))
         used = getattr(res, "switches", None)          # what fem2d says it ran with (FemResult.switches)
         if isinstance(used, dict):
             e["switches_used"] = dict(used)
@@ -477,18 +481,18 @@ def run_decompose(scene, out, resolution=DECOMPOSE_RESOLUTION, cells=200, force=
                      f"{lk.label}: {what} ...")
             try:
                 res, wall = _solve(lk, scene, resolution, rises, mesh)
-                e = _record(lk, i, res, wall)
+                e = _record(lk, i, res, wall, mesh=mesh)
             except KeyboardInterrupt as ki:
                 import fem2d
                 if isinstance(ki, fem2d.Interrupted):
-                    entries[i] = _record(lk, i, ki.result, ki.result.wall_time)
+                    entries[i] = _record(lk, i, ki.result, ki.result.wall_time, mesh=mesh)
                 raise
             except Exception as ex:                       # the solver raised: a failed link, said and kept
                 if _signals.is_interrupt(ex):             # ... unless a Ctrl-C / SIGTERM caused it (radial._signals)
                     raise KeyboardInterrupt from ex
                 if os.environ.get("COMPARE_DEBUG"):
                     raise
-                e = _record(lk, i, error=f"{type(ex).__name__}: {ex}")
+                e = _record(lk, i, error=f"{type(ex).__name__}: {ex}", mesh=mesh)
             entries[i] = e
             progress(f"decompose {scene.name} [{n}/{len(links)}] {_row_id(e)}. {lk.label}: {e['outcome']}, "
                      f"R+ {_f(e['crater_radius'])} m, breakdown {_f(e['breakdown_time'])} s, "

@@ -96,7 +96,8 @@ def numerical_options(cells=200, resolution=DEFAULT_RESOLUTION) -> dict:
     fem["resolution"] = resolution
     mesh = dict(PRESETS[resolution])
     fem["reuse_rate"] = mesh.pop("reuse_rate")      # the preset's, which solve's reuse_rate=None takes
-    fem["mesh"] = mesh
+    fem["mesh_lines"] = fem.pop("mesh", "conformal")  # fem2d.solve's mesh: how the mesh lines run
+    fem["mesh"] = mesh                              # the preset's lines and growth
     ls = LinearSolver()
     fem["linear_solver"] = {"name": ls.name, **({"ordering": ls.ordering, "equilibrate": ls.equilibrate,
                                                  "pivot_threshold": ls.pivot_threshold} if ls.name == "superlu"

@@ -66,7 +66,7 @@ class StandIn:
 
     def __call__(self, scene, resolution="coarse", *, profile_rises=(1 / 6, 1 / 3, 1 / 2), profile_times=(),
                  frame_times=(), progress=None, kinematics="free", deviator="full", cone=None, overburden=True,
-                 initial="field", mesh="conformal"):
+                 initial="field", mesh=None):
         sw = dict(kinematics=kinematics, deviator=deviator, cone=cone, overburden=overburden, initial=initial)
         self.calls.append(sw)
         self.meshes.append(mesh)
@@ -85,7 +85,7 @@ class StandIn:
                             x=surface(f * H, R or 0.05)[0], z=surface(f * H, R or 0.05)[1]) for f in profile_rises]
         return SimpleNamespace(outcome=outcome, crater_radius=R, crater_radius_final=1.1 * R, breakdown_time=0.02,
                                apex_velocity=3.0, wall_time=1.5, dofs=1234, steps=10, notes=[], volume_drift=1e-6,
-                               profiles=profiles, mesh=mesh)
+                               profiles=profiles, mesh=mesh or "conformal")
 
 
 @pytest.fixture
@@ -172,7 +172,7 @@ def test_the_mesh_option_reaches_every_fem2d_link_and_is_recorded(tmp_path, stan
     decompose.json, .csv and .md say so; without it fem2d gets no mesh (its default)."""
     s = stand_in()
     assert main(["decompose", "sand-404", "--cells", "50", "--out", str(tmp_path / "c")]) == 0
-    assert s.meshes == ["conformal"] * 7
+    assert s.meshes == [None] * 7                       # fem2d's own default: no mesh= passed
     d = json.loads((tmp_path / "c" / "decompose.json").read_text())
     assert d["mesh"] == "conformal" and "mesh lines" not in (tmp_path / "c" / "decompose.md").read_text()
     s = stand_in()
@@ -184,6 +184,12 @@ def test_the_mesh_option_reaches_every_fem2d_link_and_is_recorded(tmp_path, stan
     assert "mesh lines rays" in (tmp_path / "r" / "decompose.md").read_text()
     table = list(csv.DictReader(open(tmp_path / "r" / "decompose.csv")))
     assert [r["mesh"] for r in table if r["model"] == "fem2d"] == ["rays"] * 7
+    # a link whose solve raises still says which mesh it was asked to run on
+    stand_in(fail={("deviator", "ray-shear"): RuntimeError("Newton")})
+    assert main(["decompose", "sand-404", "--cells", "50", "--mesh", "rays", "--out", str(tmp_path / "f")]) == 1
+    d = json.loads((tmp_path / "f" / "decompose.json").read_text())
+    failed = [e for e in d["links"] if e["outcome"] == "error"]
+    assert failed and all(e["mesh"] == "rays" for e in failed), failed
 
 
 def test_a_failed_link_makes_its_parts_undefined(tmp_path, stand_in, capsys):
@@ -283,6 +289,17 @@ def test_fem2d_without_the_switches_is_said_before_any_work(tmp_path, monkeypatc
     code = main(["decompose", "sand-404", "--out", str(tmp_path / "d")])
     err = capsys.readouterr().err
     assert code == 2 and one_line_error(err) and "kinematics" in err, err
+    assert not (tmp_path / "d").exists()
+
+
+def test_fem2d_without_the_mesh_is_said_when_rays_are_asked(tmp_path, monkeypatch, capsys):
+    def solve_without_mesh(scene, resolution="coarse", *, profile_rises=(), progress=None, kinematics="free",
+                           deviator="full", cone=None, overburden=True, initial="field"):
+        raise AssertionError("must not run")
+    monkeypatch.setattr(fem2d, "solve", solve_without_mesh)
+    code = main(["decompose", "sand-404", "--mesh", "rays", "--out", str(tmp_path / "d")])
+    err = capsys.readouterr().err
+    assert code == 2 and one_line_error(err) and "no switch mesh" in err and "mesh=" in err, err
     assert not (tmp_path / "d").exists()
 
 

@@ -59,6 +59,7 @@ def test_metrics_json_says_what_ran(tmp_path):
     o = numerical_options(123, "medium")
     assert o["radial"]["cells"] == 123 and o["radial"]["cfl"] == 0.75
     assert o["fem2d"]["mesh"] == {"n_up": 48, "n_down": 16, "growth": 1.2}
+    assert o["fem2d"]["mesh_lines"] == "conformal"                  # fem2d.solve's mesh, not lost under the preset's
     assert o["fem2d"]["reuse_rate"] == 0.85 and numerical_options(123, "coarse")["fem2d"]["reuse_rate"] == 0.5
     assert o["fem2d"]["linear_solver"]["name"] in ("superlu", "pardiso")
     r = sp.run([sys.executable, "-m", "compare", "run", "sand-404", "--only", "radial", "--cells", "50", "--out", "o"],
