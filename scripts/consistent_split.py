@@ -68,12 +68,13 @@ MID = dict(n_up=34, n_down=11, growth=1.44 ** 0.5 ** 0.5, reuse_rate=0.5)
 
 def fem_one(job):
     import fem2d
-    (base, H, k), preset, how, mesh = job
+    (base, H, k), preset, how, mesh, max_steps = job
     preset = MID if preset == "mid" else preset
     t = time.perf_counter()
     try:
         sc = scene_of(base, H, k)
-        r = fem2d.solve(sc, preset, kinematics="radial", cone=cone_of(sc, how)[0], progress=False, mesh=mesh)
+        r = fem2d.solve(sc, preset, kinematics="radial", cone=cone_of(sc, how)[0], progress=False, mesh=mesh,
+                        **({} if max_steps is None else {"max_steps": max_steps}))
     except Exception as e:
         return key(base, H, k), {"outcome": f"error: {e}", "mesh": mesh}
     return key(base, H, k), {"outcome": r.outcome, "crater_radius": r.crater_radius,
@@ -98,6 +99,9 @@ def main(argv=None):
     ap.add_argument("--against", default=None,
                     help="another results file of this script (e.g. the coarse mesh's): a column and a "
                          "summary of the constrained continuum's R+ here against there")
+    ap.add_argument("--max-steps", type=int, default=None,
+                    help="fem2d's step limit for each constrained run (default fem2d's); a run that reaches it "
+                         "ends step_limit, without an answer (a run whose step has shrunk does not end otherwise)")
     ap.add_argument("--only-ejecting", action="store_true",
                     help="run only the variants where the full reference ejects (the others have no "
                          "parts to split: the deep Schooner rows, which take longest)")
@@ -109,6 +113,8 @@ def main(argv=None):
         raise StudyInputError(f"--cone = {a.cone!r}: allowed are scene, corner")
     if a.mesh not in MESH_METHODS:
         raise StudyInputError(f"--mesh = {a.mesh!r}: allowed are {', '.join(MESH_METHODS)}")
+    if a.max_steps is not None and a.max_steps < 1:
+        raise StudyInputError(f"--max-steps = {a.max_steps}: give at least 1")
     if a.workers < 1:
         raise StudyInputError(f"--workers = {a.workers}: give at least 1")
     if a.out is None:
@@ -132,7 +138,7 @@ def main(argv=None):
     todo = sorted((c for c in cases if key(*c) not in done), key=lambda c: (c[0] != "schooner", -c[1], -c[2]))
     if todo:
         with mp.get_context("fork").Pool(a.workers, initializer=pool_worker_signals) as pool:
-            for kk, v in pool.imap_unordered(fem_one, [(c, a.preset, a.cone, a.mesh) for c in todo]):
+            for kk, v in pool.imap_unordered(fem_one, [(c, a.preset, a.cone, a.mesh, a.max_steps) for c in todo]):
                 done[kk] = v
                 write_results(a.out, json.dumps(done, indent=1))
                 print(kk, v.get("outcome"), v.get("crater_radius"), f"{v.get('wall_time', 0):.0f} s", flush=True)

@@ -32,6 +32,7 @@ def _run(args, cwd):
     (["consistent_split.py", "--preset", "huge"], "--preset = 'huge': allowed are coarse, medium, fine"),
     (["consistent_split.py", "--cone", "sky"], "--cone = 'sky': allowed are scene, corner"),
     (["consistent_split.py", "--workers", "0"], "--workers = 0: give at least 1"),
+    (["consistent_split.py", "--max-steps", "0"], "--max-steps = 0: give at least 1"),
     (["consistent_split.py", "--mesh", "ray"], "--mesh = 'ray': allowed are conformal, rays"),
     (["consistent_split.py", "--out", "nodir/x.json"], "it cannot be written there"),
     (["validity_map.py", "--resolution", "huge"], "--resolution = 'huge': allowed are coarse, medium, fine"),
